@@ -1,0 +1,22 @@
+# Warnings and sanitizers as INTERFACE targets, linked PRIVATE by every ndcomp target.
+add_library(ndcomp_warnings INTERFACE)
+target_compile_options(ndcomp_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion $<$<BOOL:${NDCOMP_WARNINGS_AS_ERRORS}>:-Werror>)
+
+add_library(ndcomp_sanitizers INTERFACE)
+if(NDCOMP_SANITIZE)
+  target_compile_options(ndcomp_sanitizers INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(ndcomp_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
+
+# One call per module library: alias, include directory, warnings.
+function(ndcomp_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(ndcomp_${name} ${ARG_SOURCES})
+  add_library(ndcomp::${name} ALIAS ndcomp_${name})
+  target_include_directories(ndcomp_${name} PUBLIC
+                             $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(ndcomp_${name} PUBLIC ${ARG_PUBLIC_DEPS} ndcomp_sanitizers
+                        PRIVATE ${ARG_PRIVATE_DEPS} ndcomp_warnings)
+endfunction()

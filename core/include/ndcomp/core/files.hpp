@@ -1,0 +1,29 @@
+#pragma once
+/// Reading whole files and writing output files atomically.
+
+#include <string>
+#include <string_view>
+
+#include "ndcomp/core/expected.hpp"
+
+namespace ndcomp {
+
+/// Reads a whole file ("-" reads standard input). The error names the path and the reason.
+Expected<std::string> read_file(const std::string& path);
+
+/// Options for write_file_atomically.
+struct WriteOptions {
+  /// Allow the output to be the same file as `protected_input` (`--in-place`).
+  bool allow_overwrite_input = false;
+  /// A path that must not be overwritten unless allow_overwrite_input; empty for none.
+  std::string protected_input;
+};
+
+/// Writes `content` to `path` through a temporary file in the same directory, flushed and then
+/// renamed over the target, so the target is either untouched or complete; the temporary file
+/// is removed on every failure. "-" writes standard output.
+Expected<bool> write_file_atomically(const std::string& path,
+                                     std::string_view content,
+                                     const WriteOptions& options = {});
+
+}  // namespace ndcomp

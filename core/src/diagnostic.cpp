@@ -1,0 +1,42 @@
+#include "ndcomp/core/diagnostic.hpp"
+
+#include <fmt/format.h>
+
+namespace ndcomp {
+
+std::string Diagnostic::format() const {
+  const char* kind = severity == Severity::kError     ? "error"
+                     : severity == Severity::kWarning ? "warning"
+                                                      : "note";
+  if (location.line == 0) return fmt::format("{}: {}: {}", file, kind, message);
+  if (location.column == 0) return fmt::format("{}:{}: {}: {}", file, location.line, kind, message);
+  return fmt::format("{}:{}:{}: {}: {}", file, location.line, location.column, kind, message);
+}
+
+bool Diagnostics::seen(SourceLocation at, const std::string& message) const {
+  for (const Diagnostic& d : items_) {
+    if (d.location.line == at.line && d.location.column == at.column && d.message == message) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void Diagnostics::error(SourceLocation at, std::string message) {
+  if (saturated() || seen(at, message)) return;
+  ++errors_;
+  items_.push_back({Severity::kError, file_, at, std::move(message)});
+  if (saturated()) {
+    items_.push_back({Severity::kError,
+                      file_,
+                      at,
+                      fmt::format("too many errors ({}), stopping", max_errors_)});
+  }
+}
+
+void Diagnostics::warning(SourceLocation at, std::string message) {
+  if (saturated() || seen(at, message)) return;
+  items_.push_back({Severity::kWarning, file_, at, std::move(message)});
+}
+
+}  // namespace ndcomp

@@ -1,0 +1,78 @@
+#pragma once
+/// Writes a Program back as NC text in its own dialect. Blocks that are not edited come out
+/// byte-identical; an edited block changes only the values of the edited words, keeping word
+/// order, spacing, block number, comments and the number style of the source (decimal places,
+/// leading zero, trailing point, plus sign). Inserted blocks are marked with a comment.
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ndcomp/parser/program.hpp"
+
+namespace ndcomp::emit {
+
+/// A word value as the NC word must read: in the program's units and distance mode
+/// (inch under G20, increments under G91, least increments under --integer-units).
+struct WordValue {
+  char letter = 0;
+  double value = 0;
+};
+
+/// Edits to apply to a Program: changed word values and inserted blocks.
+class ProgramEdit {
+ public:
+  /// Sets word `letter` of block `block` to `value`. A letter the block lacks is added, after
+  /// the words that precede it in X Y Z A B C I J K R F order.
+  void set(std::uint32_t block, char letter, double value);
+
+  /// Inserts a block after `after_block`, written like `like_block` (its words, order and
+  /// number style, without its block number and comments) with `values` replacing or adding
+  /// words. Several insertions after one block come out in call order.
+  void insert_after(std::uint32_t after_block, std::uint32_t like_block, std::vector<WordValue> values);
+
+  [[nodiscard]] bool empty() const { return changes_.empty() && inserts_.empty(); }
+
+ private:
+  friend std::string emit(const nc::Program&, const ProgramEdit&, const struct EmitOptions&);
+  struct Change {
+    std::uint32_t block;
+    char letter;
+    double value;
+    std::uint32_t order;
+  };
+  struct Insert {
+    std::uint32_t after_block;
+    std::uint32_t like_block;
+    std::vector<WordValue> values;
+    std::uint32_t order;
+  };
+  std::vector<Change> changes_;
+  std::vector<Insert> inserts_;
+};
+
+struct EmitOptions {
+  /// Lines of the header comment (written as `(text)` after the program's opening `%`/O lines);
+  /// none by default, so that an unedited program comes out byte-identical.
+  std::vector<std::string> header;
+  /// Edited values get at least this many decimals (the source's own count otherwise).
+  int min_decimals = 0;
+  /// Comment that marks an inserted block.
+  std::string insert_marker = "(ndcomp: inserted)";
+};
+
+/// The program's text with `edit` applied.
+std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
+
+/// Number style of a literal word's text (e.g. "X-.500"): used to format edited values.
+struct NumberStyle {
+  int decimals = 4;
+  bool point = true;         ///< has a decimal point ("10." or "10.5")
+  bool leading_zero = true;  ///< "0.5" rather than ".5"
+  bool plus = false;         ///< explicit "+"
+};
+NumberStyle number_style(std::string_view word_text);
+std::string format_number(double value, const NumberStyle& style);
+
+}  // namespace ndcomp::emit

@@ -1,0 +1,247 @@
+#include "ndcomp/emitter/diff.hpp"
+
+#include <dtl/dtl.hpp>
+#include <fmt/format.h>
+
+#include "ndcomp/core/text.hpp"
+
+#include <cmath>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "ndcomp/core/units.hpp"
+
+namespace ndcomp::emit {
+namespace {
+
+using nc::AxisVector;
+using nc::kAxisCount;
+using nc::Program;
+using nc::Toolpath;
+
+constexpr double kSameTol = 1e-9;  // [mm, rad]: below any emitted decimal
+
+/// Block texts with the values of coordinate and feed words blanked: equal signatures mean the
+/// same block, possibly with other numbers.
+std::vector<std::uint64_t> signatures(const Program& p) {
+  constexpr std::string_view kBlanked = "XYZABCIJKRF";
+  std::vector<std::uint64_t> out;
+  out.reserve(p.blocks.size());
+  std::string buffer;
+  for (const nc::Block& b : p.blocks) {
+    buffer.clear();
+    std::size_t cursor = b.offset;
+    for (const nc::Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
+      if (kBlanked.find(w->letter) == std::string_view::npos) continue;
+      buffer.append(p.source, cursor, w->offset + 1 - cursor);
+      cursor = w->offset + w->length;
+    }
+    buffer.append(p.source, cursor, b.offset + b.length - cursor);
+    out.push_back(std::hash<std::string_view>{}(buffer));
+  }
+  return out;
+}
+
+/// Moves of each block, in execution order (CSR layout).
+struct MovesByBlock {
+  std::vector<std::uint32_t> first;  // size blocks + 1
+  std::vector<std::uint32_t> moves;
+  MovesByBlock(const Program& p, const Toolpath& t) : first(p.blocks.size() + 1, 0), moves(t.moves.size()) {
+    for (const auto& m : t.moves) ++first[m.block + 1];
+    for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::uint32_t i = 0; i < t.moves.size(); ++i) moves[fill[t.moves[i].block]++] = i;
+  }
+  std::uint32_t count(std::uint32_t block) const { return first[block + 1] - first[block]; }
+};
+
+double file_value(int axis, double v) {
+  return nc::is_rotary(axis) ? units::rad_to_deg(v) : v;
+}
+
+const char* status_name(BlockStatus s) {
+  switch (s) {
+    case BlockStatus::kSame: return "same";
+    case BlockStatus::kChanged: return "changed";
+    case BlockStatus::kInserted: return "inserted";
+    case BlockStatus::kRemoved: return "removed";
+  }
+  return "?";
+}
+
+std::string line_of(const Program& p, const std::optional<std::uint32_t>& block) {
+  return block ? std::to_string(p.blocks[*block].line) : "";
+}
+
+}  // namespace
+
+DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const Toolpath& tb) {
+  DiffResult r;
+  r.a_blocks = a.blocks.size();
+  r.b_blocks = b.blocks.size();
+  r.axes_used = ta.axes_used | tb.axes_used;
+  const MovesByBlock ma(a, ta), mb(b, tb);
+  std::array<double, kAxisCount> sum_sq{};
+
+  auto pair_blocks = [&](std::uint32_t ia, std::uint32_t ib) {
+    BlockDiff d;
+    d.a_block = ia;
+    d.b_block = ib;
+    const std::uint32_t na = ma.count(ia), nb = mb.count(ib);
+    const std::uint32_t n = std::min(na, nb);
+    d.unpaired_moves = std::max(na, nb) - n;
+    bool moved = false;
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const auto& ea = ta.moves[ma.moves[ma.first[ia] + k]].end;
+      const auto& eb = tb.moves[mb.moves[mb.first[ib] + k]].end;
+      AxisVector delta{};
+      for (int x = 0; x < kAxisCount; ++x) {
+        delta[x] = eb[x] - ea[x];
+        moved |= std::fabs(delta[x]) > kSameTol;
+        sum_sq[x] += delta[x] * delta[x];
+        r.axes[x].max_abs = std::max(r.axes[x].max_abs, std::fabs(delta[x]));
+      }
+      d.deltas.push_back(delta);
+    }
+    r.paired_moves += n;
+    const bool text_differs = a.text(a.blocks[ia]) != b.text(b.blocks[ib]);
+    if (!moved && !text_differs && d.unpaired_moves == 0) {
+      ++r.same;
+      return;
+    }
+    if (!moved) d.deltas.clear();
+    d.status = BlockStatus::kChanged;
+    ++r.changed;
+    r.blocks.push_back(std::move(d));
+  };
+
+  const std::vector<std::uint64_t> sa = signatures(a), sb = signatures(b);
+  dtl::Diff<std::uint64_t, std::vector<std::uint64_t>> script(sa, sb);
+  script.onHuge();
+  script.compose();
+  for (const auto& [element, info] : script.getSes().getSequence()) {
+    (void)element;
+    if (info.type == dtl::SES_COMMON) {
+      pair_blocks(static_cast<std::uint32_t>(info.beforeIdx - 1),
+                  static_cast<std::uint32_t>(info.afterIdx - 1));
+    } else if (info.type == dtl::SES_ADD) {
+      BlockDiff d;
+      d.status = BlockStatus::kInserted;
+      d.b_block = static_cast<std::uint32_t>(info.afterIdx - 1);
+      d.unpaired_moves = mb.count(*d.b_block);
+      ++r.inserted;
+      r.blocks.push_back(std::move(d));
+    } else {
+      BlockDiff d;
+      d.status = BlockStatus::kRemoved;
+      d.a_block = static_cast<std::uint32_t>(info.beforeIdx - 1);
+      d.unpaired_moves = ma.count(*d.a_block);
+      ++r.removed;
+      r.blocks.push_back(std::move(d));
+    }
+  }
+  for (int x = 0; x < kAxisCount; ++x) {
+    r.axes[x].rms = r.paired_moves ? std::sqrt(sum_sq[x] / static_cast<double>(r.paired_moves)) : 0.0;
+  }
+  return r;
+}
+
+std::string diff_table(const Program& a, const Program& b, const DiffResult& d) {
+  std::string out;
+  append_format(out, "{} -> {}: {} -> {} blocks; same {}, changed {}, inserted {}, removed {}; {} moves paired\n",
+      a.file, b.file, d.a_blocks, d.b_blocks, d.same, d.changed, d.inserted, d.removed,
+      d.paired_moves);
+  append_format(out, "{:<4} {:>12} {:>12}\n", "axis", "max |b-a|", "rms");
+  for (int x = 0; x < kAxisCount; ++x) {
+    if (!(d.axes_used & (1u << x))) continue;
+    const char* unit = nc::is_rotary(x) ? "deg" : "mm";
+    append_format(out, "{:<4} {:>12.6f} {:>12.6f} {}\n", nc::kAxisLetters[x], file_value(x, d.axes[x].max_abs),
+        file_value(x, d.axes[x].rms), unit);
+  }
+  if (d.blocks.empty()) return out;
+  append_format(out, "{:>8} {:>8} {:<8}", "a_line", "b_line", "status");
+  for (int x = 0; x < kAxisCount; ++x) {
+    if (d.axes_used & (1u << x)) append_format(out, " {:>11}", fmt::format("d{}", nc::kAxisLetters[x]));
+  }
+  out += '\n';
+  for (const BlockDiff& bd : d.blocks) {
+    append_format(out, "{:>8} {:>8} {:<8}", line_of(a, bd.a_block), line_of(b, bd.b_block), status_name(bd.status));
+    if (!bd.deltas.empty()) {
+      // The largest change over the block's executions.
+      AxisVector worst{};
+      for (const auto& delta : bd.deltas) {
+        for (int x = 0; x < kAxisCount; ++x) {
+          if (std::fabs(delta[x]) > std::fabs(worst[x])) worst[x] = delta[x];
+        }
+      }
+      for (int x = 0; x < kAxisCount; ++x) {
+        if (d.axes_used & (1u << x)) append_format(out, " {:>11.6f}", file_value(x, worst[x]));
+      }
+    }
+    if (bd.status == BlockStatus::kInserted) append_format(out, "  {}", b.text(b.blocks[*bd.b_block]));
+    if (bd.status == BlockStatus::kRemoved) append_format(out, "  {}", a.text(a.blocks[*bd.a_block]));
+    out += '\n';
+  }
+  return out;
+}
+
+std::string diff_csv(const Program& a, const Program& b, const DiffResult& d) {
+  std::string out = "a_line,b_line,status,execution,dX,dY,dZ,dA,dB,dC\n";
+  for (const BlockDiff& bd : d.blocks) {
+    const std::string head = fmt::format("{},{},{}", line_of(a, bd.a_block), line_of(b, bd.b_block),
+                                         status_name(bd.status));
+    if (bd.deltas.empty()) {
+      out += head + ",,,,,,,\n";
+      continue;
+    }
+    for (std::size_t k = 0; k < bd.deltas.size(); ++k) {
+      out += fmt::format("{},{}", head, k + 1);
+      for (int x = 0; x < kAxisCount; ++x) {
+        out += ',';
+        if (d.axes_used & (1u << x)) out += fmt::format("{:.6f}", file_value(x, bd.deltas[k][x]));
+      }
+      out += '\n';
+    }
+  }
+  return out;
+}
+
+nlohmann::json diff_json(const Program& a, const Program& b, const DiffResult& d) {
+  nlohmann::json j;
+  j["a"] = a.file;
+  j["b"] = b.file;
+  j["summary"] = {{"a_blocks", d.a_blocks}, {"b_blocks", d.b_blocks}, {"same", d.same},
+                  {"changed", d.changed},   {"inserted", d.inserted}, {"removed", d.removed},
+                  {"paired_moves", d.paired_moves}};
+  nlohmann::json axes = nlohmann::json::object();
+  for (int x = 0; x < kAxisCount; ++x) {
+    if (!(d.axes_used & (1u << x))) continue;
+    axes[std::string(1, nc::kAxisLetters[x])] = {{"max_abs", file_value(x, d.axes[x].max_abs)},
+                                                 {"rms", file_value(x, d.axes[x].rms)},
+                                                 {"unit", nc::is_rotary(x) ? "deg" : "mm"}};
+  }
+  j["axes"] = axes;
+  nlohmann::json blocks = nlohmann::json::array();
+  for (const BlockDiff& bd : d.blocks) {
+    nlohmann::json e;
+    e["status"] = status_name(bd.status);
+    e["a_line"] = bd.a_block ? nlohmann::json(a.blocks[*bd.a_block].line) : nlohmann::json();
+    e["b_line"] = bd.b_block ? nlohmann::json(b.blocks[*bd.b_block].line) : nlohmann::json();
+    nlohmann::json deltas = nlohmann::json::array();
+    for (const auto& delta : bd.deltas) {
+      nlohmann::json row = nlohmann::json::object();
+      for (int x = 0; x < kAxisCount; ++x) {
+        if (d.axes_used & (1u << x)) row[std::string(1, nc::kAxisLetters[x])] = file_value(x, delta[x]);
+      }
+      deltas.push_back(row);
+    }
+    e["deltas"] = deltas;
+    e["unpaired_moves"] = bd.unpaired_moves;
+    blocks.push_back(e);
+  }
+  j["blocks"] = blocks;
+  return j;
+}
+
+}  // namespace ndcomp::emit

@@ -1,0 +1,321 @@
+#include "ndcomp/emitter/emitter.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <string_view>
+
+namespace ndcomp::emit {
+namespace {
+
+using nc::Block;
+using nc::Program;
+using nc::Word;
+
+// Canonical order in which missing words are added.
+constexpr std::string_view kWordOrder = "GXYZABCIJKRF";
+
+int order_of(char letter) {
+  const auto p = kWordOrder.find(letter);
+  return p == std::string_view::npos ? static_cast<int>(kWordOrder.size()) : static_cast<int>(p);
+}
+
+bool is_space(char c) { return c == ' ' || c == '\t'; }
+
+/// Offset where the value of word w starts (after its letter and any spaces).
+std::uint32_t value_offset(const Program& p, const Word& w) {
+  std::uint32_t q = w.offset + 1;
+  while (q < w.offset + w.length && is_space(p.source[q])) ++q;
+  return q;
+}
+
+/// Style of the first literal with a decimal point of each letter: for values that replace
+/// an expression or are added to a block that lacked the letter.
+class StyleBook {
+ public:
+  explicit StyleBook(const Program& p) : p_(p) {}
+  NumberStyle of(char letter) {
+    const int i = letter - 'A';
+    if (i < 0 || i >= 26) return {};
+    if (!done_[i]) {
+      done_[i] = true;
+      for (const Word& w : p_.words) {
+        if (w.letter != letter || !w.is_literal()) continue;
+        const NumberStyle s = number_style(p_.text(w));
+        if (s.point) {
+          style_[i] = s;
+          break;
+        }
+      }
+    }
+    return style_[i];
+  }
+
+ private:
+  const Program& p_;
+  std::array<bool, 26> done_{};
+  std::array<NumberStyle, 26> style_{};
+};
+
+/// Terminator of the line of block b ("\r\n", "\n" or none at the end of the file).
+std::string_view terminator(const Program& p, const Block& b) {
+  const std::size_t end = b.offset + b.length;
+  if (end < p.source.size() && p.source[end] == '\r') return "\r\n";
+  if (end < p.source.size()) return "\n";
+  return "";
+}
+
+struct Formatter {
+  const Program& p;
+  const EmitOptions& o;
+  StyleBook& styles;
+
+  std::string value_text(const Word* source_word, char letter, double value) const {
+    NumberStyle s = source_word && source_word->is_literal() ? number_style(p.text(*source_word))
+                                                             : styles.of(letter);
+    if (s.decimals < o.min_decimals) {
+      s.decimals = o.min_decimals;
+      s.point = true;
+    }
+    return format_number(value, s);
+  }
+
+  /// Separator used between words of block b: a space when its first two words have one.
+  std::string_view separator(const Block& b) const {
+    if (b.word_count >= 2) {
+      const Word* w = p.begin_words(b);
+      const std::uint32_t gap = w[1].offset;
+      if (gap > 0 && !is_space(p.source[gap - 1])) return "";
+    }
+    return " ";
+  }
+
+  /// Text of block b with word values replaced/added (values sorted by nothing in particular).
+  std::string edited_block(const Block& b, const std::vector<WordValue>& values) const {
+    const std::string_view text = p.text(b);
+    std::string out;
+    out.reserve(text.size() + 16 * values.size());
+    std::vector<bool> done(values.size(), false);
+    std::size_t cursor = b.offset;
+    const Word* last_word = nullptr;
+    for (const Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
+      // Add missing words that come before w in canonical order, right before it.
+      if (w->letter != 'N' && w->letter != 'O' && w->letter != '#') {
+        for (std::size_t i = 0; i < values.size(); ++i) {
+          if (done[i] || has_letter(b, values[i].letter)) continue;
+          if (order_of(values[i].letter) < order_of(w->letter) &&
+              (!last_word || order_of(values[i].letter) > order_of(last_word->letter))) {
+            out.append(p.source, cursor, w->offset - cursor);
+            cursor = w->offset;
+            out += values[i].letter;
+            out += value_text(nullptr, values[i].letter, values[i].value);
+            out += separator(b);
+            done[i] = true;
+          }
+        }
+        last_word = w;
+      }
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        if (done[i] || values[i].letter != w->letter) continue;
+        const std::uint32_t v = value_offset(p, *w);
+        const std::string replacement = value_text(w, w->letter, values[i].value);
+        out.append(p.source, cursor, v - cursor);
+        const std::string_view old(p.source.data() + v, w->offset + w->length - v);
+        out += (w->is_literal() && same_number(old, replacement))
+                   ? std::string(old)
+                   : replacement;
+        cursor = w->offset + w->length;
+        done[i] = true;
+      }
+    }
+    // Words still missing go after the last word.
+    const std::size_t tail = last_word ? last_word->offset + last_word->length : b.offset;
+    if (cursor < tail) {
+      out.append(p.source, cursor, tail - cursor);
+      cursor = tail;
+    }
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (done[i]) continue;
+      if (last_word || b.word_count > 0) out += separator(b);
+      out += values[i].letter;
+      out += value_text(nullptr, values[i].letter, values[i].value);
+    }
+    out.append(p.source, cursor, b.offset + b.length - cursor);
+    return out;
+  }
+
+  bool has_letter(const Block& b, char letter) const {
+    for (const Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
+      if (w->letter == letter) return true;
+    }
+    return false;
+  }
+
+  /// The original text when it reads the same number as the replacement (keeps "X 1 0").
+  static bool same_number(std::string_view old, const std::string& replacement) {
+    std::string compact;
+    for (char c : old) {
+      if (!is_space(c)) compact += c;
+    }
+    return compact == replacement;
+  }
+
+  /// An inserted block, written like block `like`: its words without N, in its order, with
+  /// `values` applied; then the marker comment.
+  std::string inserted_block(const Block& like, const std::vector<WordValue>& values) const {
+    std::string out;
+    const std::string_view sep = separator(like);
+    std::vector<bool> done(values.size(), false);
+    auto append_word = [&](char letter, const std::string& value) {
+      if (!out.empty()) out += sep;
+      out += letter;
+      out += value;
+    };
+    for (const Word* w = p.begin_words(like); w != p.end_words(like); ++w) {
+      if (w->letter == 'N' || w->letter == 'O' || w->letter == '#') continue;
+      bool replaced = false;
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        if (!done[i] && values[i].letter == w->letter) {
+          append_word(w->letter, value_text(w, w->letter, values[i].value));
+          done[i] = replaced = true;
+          break;
+        }
+      }
+      if (!replaced) {
+        out += out.empty() ? "" : sep;
+        out += p.text(*w);
+      }
+    }
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (!done[i]) append_word(values[i].letter, value_text(nullptr, values[i].letter, values[i].value));
+    }
+    if (!out.empty()) out += ' ';
+    out += o.insert_marker;
+    return out;
+  }
+};
+
+}  // namespace
+
+void ProgramEdit::set(std::uint32_t block, char letter, double value) {
+  changes_.push_back({block, letter, value, static_cast<std::uint32_t>(changes_.size())});
+}
+
+void ProgramEdit::insert_after(std::uint32_t after_block,
+                               std::uint32_t like_block,
+                               std::vector<WordValue> values) {
+  inserts_.push_back({after_block, like_block, std::move(values),
+                      static_cast<std::uint32_t>(inserts_.size())});
+}
+
+NumberStyle number_style(std::string_view text) {
+  NumberStyle s;
+  std::size_t q = 1;  // after the letter
+  while (q < text.size() && is_space(text[q])) ++q;
+  if (q < text.size() && (text[q] == '+' || text[q] == '-')) {
+    s.plus = text[q] == '+';
+    ++q;
+  }
+  int int_digits = 0;
+  int decimals = 0;
+  bool point = false;
+  for (; q < text.size(); ++q) {
+    const char c = text[q];
+    if (c == '.') {
+      point = true;
+    } else if (c >= '0' && c <= '9') {
+      (point ? decimals : int_digits)++;
+    } else if (!is_space(c)) {
+      break;
+    }
+  }
+  s.point = point;
+  s.decimals = decimals;
+  s.leading_zero = !point || int_digits > 0;
+  return s;
+}
+
+std::string format_number(double value, const NumberStyle& style) {
+  const double scale = std::pow(10.0, style.decimals);
+  double rounded = std::round(value * scale) / scale;
+  if (rounded == 0) rounded = 0;  // no "-0"
+  std::string s = fmt::format("{:.{}f}", rounded, style.decimals);
+  if (s == "-0" || s.find_first_not_of("-0.") == std::string::npos) {
+    if (s[0] == '-') s.erase(0, 1);
+  }
+  if (style.point && style.decimals == 0) s += '.';
+  if (!style.leading_zero) {
+    const bool neg = s[0] == '-';
+    const std::size_t digit = neg ? 1 : 0;
+    if (s.size() > digit + 1 && s[digit] == '0' && s[digit + 1] == '.') s.erase(digit, 1);
+  }
+  if (style.plus && s[0] != '-') s.insert(s.begin(), '+');
+  return s;
+}
+
+std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& options) {
+  auto changes = edit.changes_;
+  std::stable_sort(changes.begin(), changes.end(),
+                   [](const auto& a, const auto& b) { return a.block < b.block; });
+  auto inserts = edit.inserts_;
+  std::stable_sort(inserts.begin(), inserts.end(),
+                   [](const auto& a, const auto& b) { return a.after_block < b.after_block; });
+  StyleBook styles(p);
+  const Formatter f{p, options, styles};
+
+  std::string out;
+  out.reserve(p.source.size() + p.source.size() / 8 + 256);
+  std::size_t cursor = 0;
+  // Header comment: after the opening '%' and program-number lines.
+  if (!options.header.empty()) {
+    std::size_t after = 0;
+    for (const Block& b : p.blocks) {
+      if (!(b.flags & (nc::kPercentLine | nc::kProgramLabel))) break;
+      after = b.offset + b.length + terminator(p, b).size();
+    }
+    const std::string_view eol =
+        p.blocks.empty() ? std::string_view("\n") : terminator(p, p.blocks.front());
+    out.append(p.source, 0, after);
+    if (after > 0 && (p.source[after - 1] != '\n')) out += eol.empty() ? "\n" : eol;
+    for (const auto& line : options.header) {
+      out += '(';
+      out += line;
+      out += ')';
+      out += eol.empty() ? "\n" : eol;
+    }
+    cursor = after;
+  }
+  std::size_t ci = 0;
+  std::size_t ii = 0;
+  std::vector<WordValue> values;
+  while (ci < changes.size() || ii < inserts.size()) {
+    const std::uint32_t next_change = ci < changes.size() ? changes[ci].block : nc::kNone;
+    const std::uint32_t next_insert = ii < inserts.size() ? inserts[ii].after_block : nc::kNone;
+    const std::uint32_t bi = std::min(next_change, next_insert);
+    if (bi >= p.blocks.size()) break;
+    const Block& b = p.blocks[bi];
+    out.append(p.source, cursor, b.offset - cursor);
+    values.clear();
+    // Later set() calls for the same word win.
+    for (; ci < changes.size() && changes[ci].block == bi; ++ci) {
+      auto same = std::find_if(values.begin(), values.end(),
+                               [&](const WordValue& v) { return v.letter == changes[ci].letter; });
+      if (same != values.end()) same->value = changes[ci].value;
+      else values.push_back({changes[ci].letter, changes[ci].value});
+    }
+    out += values.empty() ? std::string(p.text(b)) : f.edited_block(b, values);
+    cursor = b.offset + b.length;
+    const std::string_view eol = terminator(p, b);
+    for (; ii < inserts.size() && inserts[ii].after_block == bi; ++ii) {
+      out += eol.empty() ? std::string_view("\n") : eol;
+      out += f.inserted_block(p.blocks[inserts[ii].like_block], inserts[ii].values);
+    }
+  }
+  out.append(p.source, cursor, std::string::npos);
+  return out;
+}
+
+}  // namespace ndcomp::emit

@@ -1,0 +1,138 @@
+#pragma once
+/// The syntax of an NC program: its source text, the blocks (one per line), the words of each
+/// block with their source spans, `#` assignments and `[ ]` expressions. Semantics (modes,
+/// positions) come later, from the resolver.
+///
+/// Storage is flat (one vector each for blocks, words, assignments and expression nodes) so a
+/// program of millions of blocks costs a few times its file size, not one heap block per word.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
+
+namespace ndcomp::nc {
+
+inline constexpr std::uint32_t kNone = 0xffffffffu;
+
+/// Expression node kinds. Binary nodes use lhs and rhs, unary nodes lhs only.
+enum class ExprOp : std::uint8_t {
+  kNumber,      ///< literal `number`
+  kParameter,   ///< `#lhs`: numbered parameter whose number is the value of node lhs
+  kNamed,       ///< `#<name>`: named parameter, `name` indexes Program::names
+  kNegate,
+  kAdd,
+  kSubtract,
+  kMultiply,
+  kDivide,
+  kModulo,
+  kPower,
+  kEqual,
+  kNotEqual,
+  kGreater,
+  kGreaterEqual,
+  kLess,
+  kLessEqual,
+  kAnd,
+  kOr,
+  kXor,
+  kFunction,    ///< `func[lhs]`
+  kAtan2,       ///< `ATAN[lhs]/[rhs]`
+};
+
+/// Functions of `[ ]` expressions; trigonometry in degrees, as on the controller.
+enum class Function : std::uint8_t {
+  kAbs, kAcos, kAsin, kAtan, kCos, kExp, kFix, kFup, kLn, kRound, kSin, kSqrt, kTan
+};
+
+struct ExprNode {
+  double number = 0;
+  std::uint32_t lhs = kNone;
+  std::uint32_t rhs = kNone;
+  std::uint32_t offset = 0;  ///< byte offset in the source, for diagnostics
+  std::uint32_t name = kNone;
+  ExprOp op = ExprOp::kNumber;
+  Function function = Function::kAbs;
+};
+
+/// One word: a letter and its value. A literal keeps its value here; a computed value
+/// (`X[#1+2]`, `X#3`) keeps the root of its expression in `expr`. The letter '#' marks a
+/// parameter assignment; then `expr` indexes Program::assignments.
+struct Word {
+  double value = 0;
+  std::uint32_t expr = kNone;
+  std::uint32_t offset = 0;    ///< byte offset of the letter in the source
+  std::uint16_t length = 0;    ///< bytes from the letter to the end of the value
+  char letter = 0;             ///< upper case
+  [[nodiscard]] bool is_literal() const { return expr == kNone; }
+};
+
+/// `#target = value`.
+struct Assignment {
+  std::uint32_t target = kNone;  ///< expression node that names the parameter (kParameter/kNamed)
+  std::uint32_t value = kNone;   ///< expression node of the value
+};
+
+enum BlockFlags : std::uint8_t {
+  kBlockDelete = 1,   ///< starts with `/`
+  kPercentLine = 2,   ///< a `%` line (tape marker or HNC `%NNNN` program header)
+  kHasComment = 4,
+  kProgramLabel = 8,  ///< starts a program: `O1234` or `%1234`; the number is word 'O'
+  kTrailer = 16,      ///< after the closing `%` of a tape: not part of the program
+};
+
+/// One line of the source. `offset`/`length` span its text without the line terminator.
+struct Block {
+  std::uint32_t offset = 0;
+  std::uint32_t length = 0;
+  std::uint32_t line = 0;        ///< 1-based
+  std::uint32_t first_word = 0;  ///< index into Program::words
+  std::uint16_t word_count = 0;
+  std::uint8_t flags = 0;
+};
+
+/// A parsed program. Owns its source text; spans index into it.
+struct Program {
+  std::string file;    ///< as given by the caller, used in diagnostics
+  std::string source;  ///< the whole file, byte for byte
+  std::vector<Block> blocks;
+  std::vector<Word> words;
+  std::vector<Assignment> assignments;
+  std::vector<ExprNode> exprs;
+  std::vector<std::string> names;  ///< named parameters, lower case without `<>`
+
+  [[nodiscard]] std::string_view text(const Block& b) const {
+    return std::string_view(source).substr(b.offset, b.length);
+  }
+  [[nodiscard]] std::string_view text(const Word& w) const {
+    return std::string_view(source).substr(w.offset, w.length);
+  }
+  /// Words of block `b` in source order.
+  [[nodiscard]] const Word* begin_words(const Block& b) const { return words.data() + b.first_word; }
+  [[nodiscard]] const Word* end_words(const Block& b) const {
+    return words.data() + b.first_word + b.word_count;
+  }
+  /// Location of a byte offset inside block b.
+  [[nodiscard]] SourceLocation location(const Block& b, std::uint32_t offset) const {
+    return {b.line, offset - b.offset + 1};
+  }
+};
+
+/// Options of the parser.
+struct ParseOptions {
+  std::size_t max_errors = 20;
+};
+
+struct ParseResult {
+  Program program;
+  std::vector<Diagnostic> diagnostics;
+  [[nodiscard]] bool ok() const;
+};
+
+/// Parses NC text. Never throws on bad input: every problem becomes a diagnostic with its
+/// line and column, and parsing resumes at the next block until max_errors.
+ParseResult parse(std::string file, std::string source, const ParseOptions& options = {});
+
+}  // namespace ndcomp::nc

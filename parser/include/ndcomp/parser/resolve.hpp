@@ -1,0 +1,42 @@
+#pragma once
+/// The resolver runs a parsed Program as the controller would (modal state, parameters,
+/// subprograms) and produces its Toolpath.
+
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
+#include "ndcomp/parser/program.hpp"
+#include "ndcomp/parser/toolpath.hpp"
+
+namespace ndcomp::nc {
+
+struct ResolveOptions {
+  /// An integer coordinate (no decimal point) is this many mm (inch under G20): 1 for
+  /// controllers that read mm, 0.001 for those that read least increments (`--integer-units`).
+  double integer_unit = 1.0;
+  /// Skip `/` blocks (block-delete switch on), as LinuxCNC and most controllers default.
+  bool block_delete = true;
+  /// An arc's end radius may differ from its start radius by this much [mm] in G21 (the arc is
+  /// then a spiral) ... (LinuxCNC's CENTER_ARC_RADIUS_TOLERANCE_MM, 2 sqrt(2) x 0.01 mm)
+  double arc_radius_tolerance_mm = 0.028284271247461905;
+  /// ... and by this much [inch] in G20 (LinuxCNC: 2 sqrt(2) x 0.001 in) ...
+  double arc_radius_tolerance_inch = 0.0028284271247461905;
+  /// ... or by this fraction of the radius, whichever is larger.
+  double arc_radius_tolerance_rel = 0.001;
+  int max_subprogram_depth = 16;
+  /// Bound on executed blocks, against M98 loops that never end.
+  std::size_t max_executed_blocks = 200'000'000;
+  std::size_t max_errors = 20;
+};
+
+struct ResolveResult {
+  Toolpath toolpath;
+  std::vector<Diagnostic> diagnostics;
+  [[nodiscard]] bool ok() const;
+};
+
+/// Resolves `program`. Bad semantics (modal conflicts, inconsistent arcs, G93 without F,
+/// unsupported codes) are diagnostics with line and column, never exceptions.
+ResolveResult resolve(const Program& program, const ResolveOptions& options = {});
+
+}  // namespace ndcomp::nc

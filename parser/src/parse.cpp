@@ -1,0 +1,589 @@
+// Lexer and parser: NC text -> Program (blocks, words, expressions), with source spans.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cstring>
+#include <limits>
+
+#include "ndcomp/parser/program.hpp"
+
+namespace ndcomp::nc {
+namespace {
+
+constexpr int kMaxExpressionDepth = 64;  // deeper nesting is hostile input, not a program
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+char upper(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 'a' + 'A') : c; }
+
+std::string describe_byte(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  if (u >= 0x21 && u < 0x7f) return fmt::format("'{}'", c);
+  return fmt::format("byte 0x{:02X}", u);
+}
+
+struct NamedOp {
+  std::string_view name;
+  ExprOp op;
+  int precedence;
+};
+// Binary operators, LinuxCNC / Fanuc macro B precedence: ** > * / MOD > + - > relations > logic.
+constexpr std::array<NamedOp, 10> kWordOps{{{"MOD", ExprOp::kModulo, 4},
+                                            {"EQ", ExprOp::kEqual, 2},
+                                            {"NE", ExprOp::kNotEqual, 2},
+                                            {"GT", ExprOp::kGreater, 2},
+                                            {"GE", ExprOp::kGreaterEqual, 2},
+                                            {"LT", ExprOp::kLess, 2},
+                                            {"LE", ExprOp::kLessEqual, 2},
+                                            {"AND", ExprOp::kAnd, 1},
+                                            {"OR", ExprOp::kOr, 1},
+                                            {"XOR", ExprOp::kXor, 1}}};
+
+struct NamedFunction {
+  std::string_view name;
+  Function function;
+};
+constexpr std::array<NamedFunction, 13> kFunctions{{{"ABS", Function::kAbs},
+                                                    {"ACOS", Function::kAcos},
+                                                    {"ASIN", Function::kAsin},
+                                                    {"ATAN", Function::kAtan},
+                                                    {"COS", Function::kCos},
+                                                    {"EXP", Function::kExp},
+                                                    {"FIX", Function::kFix},
+                                                    {"FUP", Function::kFup},
+                                                    {"LN", Function::kLn},
+                                                    {"ROUND", Function::kRound},
+                                                    {"SIN", Function::kSin},
+                                                    {"SQRT", Function::kSqrt},
+                                                    {"TAN", Function::kTan}}};
+
+// Control-flow keywords of Fanuc macro B and LinuxCNC o-words: recognised to refuse clearly.
+constexpr std::array<std::string_view, 17> kControlKeywords{
+    "IF", "GOTO", "WHILE", "DO", "END", "THEN", "SUB", "ENDSUB", "CALL", "RETURN", "ELSE",
+    "ELSEIF", "ENDIF", "ENDWHILE", "REPEAT", "ENDREPEAT", "BREAK"};
+
+/// Thrown inside one line to abandon it; caught per line. Never escapes parse().
+struct LineError {
+  std::uint32_t offset;
+  std::string message;
+};
+
+class Parser {
+ public:
+  Parser(Program& program, Diagnostics& diagnostics)
+      : p_(program), d_(diagnostics), src_(program.source) {}
+
+  void run() {
+    if (src_.size() > std::numeric_limits<std::uint32_t>::max() - 1) {
+      d_.error({}, fmt::format("file of {} bytes is larger than the 4 GiB ndcomp reads",
+                               src_.size()));
+      return;
+    }
+    reserve();
+    bool tape = false;       // the program began with a bare '%'
+    bool trailer = false;    // past the closing '%'
+    bool seen_content = false;
+    std::uint32_t line = 0;
+    std::size_t pos = 0;
+    while (pos < src_.size() && !d_.saturated()) {
+      const char* nl = static_cast<const char*>(std::memchr(src_.data() + pos, '\n',
+                                                            src_.size() - pos));
+      const std::size_t eol = nl ? static_cast<std::size_t>(nl - src_.data()) : src_.size();
+      std::size_t end = eol;
+      if (end > pos && src_[end - 1] == '\r') --end;
+      Block block;
+      block.offset = static_cast<std::uint32_t>(pos);
+      block.length = static_cast<std::uint32_t>(end - pos);
+      block.line = ++line;
+      block.first_word = static_cast<std::uint32_t>(p_.words.size());
+      if (trailer) {
+        block.flags = kTrailer;
+      } else {
+        parse_block(block);
+        if (block.flags & kPercentLine) {
+          const bool bare = !(block.flags & kProgramLabel);
+          if (bare && !seen_content) tape = true;
+          else if (bare && tape) trailer = true;
+        }
+        if (block.word_count > 0 || (block.flags & kPercentLine)) seen_content = true;
+      }
+      p_.blocks.push_back(block);
+      pos = eol + 1;
+    }
+  }
+
+ private:
+  void reserve() {
+    // One pass of memchr is cheap next to parsing and avoids vector regrowth (and its 2x peak).
+    std::size_t lines = 1;
+    for (const char* q = src_.data(); (q = static_cast<const char*>(std::memchr(
+                                           q, '\n', src_.data() + src_.size() - q)));
+         ++q) {
+      ++lines;
+    }
+    p_.blocks.reserve(lines);
+    p_.words.reserve(lines * 6);
+  }
+
+  void parse_block(Block& block) {
+    pos_ = block.offset;
+    end_ = block.offset + block.length;
+    const auto words_before = p_.words.size();
+    const auto exprs_before = p_.exprs.size();
+    const auto assigns_before = p_.assignments.size();
+    try {
+      parse_items(block);
+      const std::size_t count = p_.words.size() - block.first_word;
+      if (count > std::numeric_limits<std::uint16_t>::max()) {
+        throw LineError{block.offset, fmt::format("block has {} words; at most 65535", count)};
+      }
+      block.word_count = static_cast<std::uint16_t>(count);
+    } catch (const LineError& e) {
+      d_.error(p_.location(block, e.offset), e.message);
+      p_.words.resize(words_before);
+      p_.exprs.resize(exprs_before);
+      p_.assignments.resize(assigns_before);
+      block.word_count = 0;
+    }
+  }
+
+  void parse_items(Block& block) {
+    skip_space();
+    if (pos_ < end_ && src_[pos_] == '/') {
+      block.flags |= kBlockDelete;
+      ++pos_;
+      skip_space();
+    }
+    if (pos_ < end_ && src_[pos_] == '%') {
+      parse_percent(block);
+      return;
+    }
+    bool first = true;
+    while (true) {
+      skip_space();
+      if (pos_ >= end_) return;
+      const char c = src_[pos_];
+      if (c == '(') {
+        skip_paren_comment();
+        block.flags |= kHasComment;
+        continue;
+      }
+      if (c == ';') {
+        check_comment_bytes(pos_, end_);
+        block.flags |= kHasComment;
+        pos_ = end_;
+        return;
+      }
+      if (c == '#') {
+        parse_assignment();
+        first = false;
+        continue;
+      }
+      if (is_alpha(c)) {
+        parse_word(block, first);
+        first = false;
+        continue;
+      }
+      if (c == '\0') throw LineError{pos_, "NUL byte in NC text"};
+      throw LineError{pos_, fmt::format("unexpected {} where a word was expected", describe_byte(c))};
+    }
+  }
+
+  void parse_percent(Block& block) {
+    block.flags |= kPercentLine;
+    const std::uint32_t at = pos_;
+    ++pos_;
+    skip_space();
+    if (pos_ < end_ && is_digit(src_[pos_])) {
+      Word w;
+      w.letter = 'O';
+      w.offset = at;
+      w.value = parse_plain_number();
+      w.length = static_cast<std::uint16_t>(pos_ - at);
+      p_.words.push_back(w);
+      block.flags |= kProgramLabel;
+    }
+    skip_space();
+    while (pos_ < end_) {
+      if (src_[pos_] == '(') {
+        skip_paren_comment();
+        block.flags |= kHasComment;
+      } else if (src_[pos_] == ';') {
+        check_comment_bytes(pos_, end_);
+        block.flags |= kHasComment;
+        pos_ = end_;
+      } else {
+        throw LineError{pos_, fmt::format("unexpected {} after '%'; a '%' line holds only a "
+                                          "program number and comments",
+                                          describe_byte(src_[pos_]))};
+      }
+      skip_space();
+    }
+  }
+
+  void parse_word(Block& block, bool first) {
+    const std::uint32_t at = pos_;
+    const char letter = upper(src_[pos_]);
+    // A run of letters is a keyword (IF, GOTO, ...), never a word: refuse it by name.
+    if (pos_ + 1 < end_ && is_alpha(src_[pos_ + 1])) refuse_keyword(at);
+    ++pos_;
+    Word w;
+    w.letter = letter;
+    w.offset = at;
+    if (letter == 'O') {
+      skip_space();
+      if (pos_ < end_ && src_[pos_] == '<') {
+        throw LineError{at, "named o-words (LinuxCNC o<name>) are not supported"};
+      }
+      w.value = parse_plain_number();
+      skip_space();
+      if (pos_ < end_ && is_alpha(src_[pos_])) {
+        const std::string kw = peek_letters();
+        throw LineError{at, fmt::format("o-word control flow (O... {}) is not supported; "
+                                        "use O/% programs with M98/M99",
+                                        kw)};
+      }
+      if (!first) throw LineError{at, "an O program number must start its block"};
+      block.flags |= kProgramLabel;
+    } else {
+      parse_value(w);
+    }
+    const std::uint32_t length = pos_ - at;
+    if (length > std::numeric_limits<std::uint16_t>::max()) {
+      throw LineError{at, fmt::format("word of {} bytes; at most 65535", length)};
+    }
+    w.length = static_cast<std::uint16_t>(length);
+    p_.words.push_back(w);
+  }
+
+  [[noreturn]] void refuse_keyword(std::uint32_t at) {
+    const std::string kw = peek_letters();
+    for (auto k : kControlKeywords) {
+      if (kw == k) {
+        throw LineError{at, fmt::format("macro control flow ({}) is not supported", kw)};
+      }
+    }
+    throw LineError{at, fmt::format("unknown word '{}'; words are one letter and a value", kw)};
+  }
+
+  static bool is_function(const std::string& name) {
+    return std::any_of(kFunctions.begin(), kFunctions.end(),
+                       [&](const NamedFunction& f) { return f.name == name; });
+  }
+
+  std::string peek_letters() const {
+    std::string kw;
+    for (std::uint32_t q = pos_; q < end_ && is_alpha(src_[q]); ++q) kw += upper(src_[q]);
+    return kw;
+  }
+
+  // value := number | '[' expr ']' | '#' parameter | FUNC '[' expr ']' | sign value
+  void parse_value(Word& w) {
+    skip_space();
+    const std::uint32_t at = pos_;
+    bool negative = false;
+    bool signed_value = false;
+    if (pos_ < end_ && (src_[pos_] == '-' || src_[pos_] == '+')) {
+      negative = src_[pos_] == '-';
+      signed_value = true;
+      ++pos_;
+      skip_space();
+    }
+    if (pos_ < end_ && (is_digit(src_[pos_]) || src_[pos_] == '.')) {
+      const double v = parse_plain_number();
+      w.value = negative ? -v : v;
+      return;
+    }
+    if (pos_ >= end_ || !(src_[pos_] == '[' || src_[pos_] == '#' ||
+                          (is_alpha(src_[pos_]) && is_function(peek_letters())))) {
+      throw LineError{signed_value ? at : w.offset,
+                      fmt::format("word {} has no value", w.letter)};
+    }
+    std::uint32_t node = parse_primary(0);
+    if (negative) node = add_node(ExprOp::kNegate, at, node);
+    w.expr = node;
+  }
+
+  double parse_plain_number() {
+    // Digits and at most one point; spaces inside a number are allowed, as on the controller.
+    const std::uint32_t at = pos_;
+    std::array<char, 64> buf{};
+    std::size_t n = 0;
+    bool digits = false;
+    bool point = false;
+    std::uint32_t q = pos_;
+    std::uint32_t last = pos_;
+    while (q < end_) {
+      const char c = src_[q];
+      if (is_digit(c)) {
+        digits = true;
+      } else if (c == '.') {
+        if (point) throw LineError{q, "number has a second decimal point"};
+        point = true;
+      } else if (is_space(c)) {
+        ++q;
+        continue;
+      } else {
+        break;
+      }
+      if (n + 1 >= buf.size()) throw LineError{at, "number longer than 63 digits"};
+      buf[n++] = c;
+      last = ++q;
+    }
+    if (!digits) throw LineError{at, "number expected"};
+    pos_ = last;
+    double value = 0;
+    const auto r = std::from_chars(buf.data(), buf.data() + n, value);
+    if (r.ec != std::errc()) throw LineError{at, "number out of range"};
+    return value;
+  }
+
+  void parse_assignment() {
+    const std::uint32_t at = pos_;
+    const std::uint32_t target = parse_parameter(0);
+    skip_space();
+    if (pos_ >= end_ || src_[pos_] != '=') {
+      throw LineError{at, "parameter reference outside a word; expected '#n = value'"};
+    }
+    ++pos_;
+    const std::uint32_t value = parse_binary(0, 0);
+    Word w;
+    w.letter = '#';
+    w.offset = at;
+    w.expr = static_cast<std::uint32_t>(p_.assignments.size());
+    const std::uint32_t length = pos_ - at;
+    if (length > std::numeric_limits<std::uint16_t>::max()) {
+      throw LineError{at, fmt::format("assignment of {} bytes; at most 65535", length)};
+    }
+    w.length = static_cast<std::uint16_t>(length);
+    p_.assignments.push_back({target, value});
+    p_.words.push_back(w);
+  }
+
+  // '#' already at pos_.
+  std::uint32_t parse_parameter(int depth) {
+    const std::uint32_t at = pos_;
+    ++pos_;
+    skip_space();
+    if (pos_ >= end_) throw LineError{at, "'#' without a parameter number"};
+    const char c = src_[pos_];
+    if (c == '<') {
+      const auto close = src_.find('>', pos_);
+      if (close == std::string_view::npos || close >= end_) {
+        throw LineError{at, "named parameter without closing '>'"};
+      }
+      std::string name;
+      for (auto q = pos_ + 1; q < close; ++q) {
+        if (!is_space(src_[q])) name += static_cast<char>(std::tolower(static_cast<unsigned char>(src_[q])));
+      }
+      pos_ = static_cast<std::uint32_t>(close + 1);
+      std::uint32_t index = 0;
+      while (index < p_.names.size() && p_.names[index] != name) ++index;
+      if (index == p_.names.size()) p_.names.push_back(name);
+      const std::uint32_t node = add_node(ExprOp::kNamed, at);
+      p_.exprs[node].name = index;
+      return node;
+    }
+    std::uint32_t number;
+    if (is_digit(c) || c == '.') {
+      number = add_number(at, parse_plain_number());
+    } else if (c == '[' || c == '#') {
+      number = parse_primary(depth + 1);
+    } else {
+      throw LineError{at, fmt::format("'#' followed by {}, not a parameter number", describe_byte(c))};
+    }
+    return add_node(ExprOp::kParameter, at, number);
+  }
+
+  std::uint32_t parse_primary(int depth) {
+    if (depth > kMaxExpressionDepth) {
+      throw LineError{pos_, fmt::format("expression nested deeper than {}", kMaxExpressionDepth)};
+    }
+    skip_space();
+    if (pos_ >= end_) throw LineError{end_, "expression ends too early"};
+    const std::uint32_t at = pos_;
+    const char c = src_[pos_];
+    if (c == '[') {
+      ++pos_;
+      const std::uint32_t node = parse_binary(0, depth + 1);
+      expect_close(at);
+      return node;
+    }
+    if (c == '#') return parse_parameter(depth + 1);
+    if (is_digit(c) || c == '.') return add_number(at, parse_plain_number());
+    if (c == '-' || c == '+') {
+      ++pos_;
+      const std::uint32_t operand = parse_primary(depth + 1);
+      return c == '-' ? add_node(ExprOp::kNegate, at, operand) : operand;
+    }
+    if (is_alpha(c)) return parse_function(depth);
+    throw LineError{at, fmt::format("unexpected {} in expression", describe_byte(c))};
+  }
+
+  std::uint32_t parse_function(int depth) {
+    const std::uint32_t at = pos_;
+    const std::string name = peek_letters();
+    pos_ += static_cast<std::uint32_t>(name.size());
+    const NamedFunction* f = nullptr;
+    for (const auto& candidate : kFunctions) {
+      if (candidate.name == name) f = &candidate;
+    }
+    if (!f) throw LineError{at, fmt::format("unknown function '{}'", name)};
+    skip_space();
+    if (pos_ >= end_ || src_[pos_] != '[') {
+      throw LineError{pos_, fmt::format("function {} needs its argument in [ ]", name)};
+    }
+    const std::uint32_t open = pos_++;
+    const std::uint32_t arg = parse_binary(0, depth + 1);
+    expect_close(open);
+    if (f->function == Function::kAtan) {
+      // ATAN[y]/[x] is the two-argument arctangent.
+      std::uint32_t q = pos_;
+      while (q < end_ && is_space(src_[q])) ++q;
+      if (q + 1 < end_ && src_[q] == '/') {
+        std::uint32_t r = q + 1;
+        while (r < end_ && is_space(src_[r])) ++r;
+        if (r < end_ && src_[r] == '[') {
+          pos_ = r + 1;
+          const std::uint32_t x = parse_binary(0, depth + 1);
+          expect_close(r);
+          return add_node(ExprOp::kAtan2, at, arg, x);
+        }
+      }
+    }
+    const std::uint32_t node = add_node(ExprOp::kFunction, at, arg);
+    p_.exprs[node].function = f->function;
+    return node;
+  }
+
+  void expect_close(std::uint32_t open) {
+    skip_space();
+    if (pos_ >= end_ || src_[pos_] != ']') throw LineError{open, "'[' without matching ']'"};
+    ++pos_;
+  }
+
+  // Precedence climbing over binary operators with precedence >= min_precedence.
+  std::uint32_t parse_binary(int min_precedence, int depth) {
+    std::uint32_t lhs = parse_primary(depth + 1);
+    while (true) {
+      const std::uint32_t save = pos_;
+      ExprOp op;
+      int precedence;
+      std::uint32_t width;
+      if (!peek_operator(op, precedence, width) || precedence < min_precedence) {
+        pos_ = save;
+        return lhs;
+      }
+      const std::uint32_t at = pos_;
+      pos_ += width;
+      // ** is right associative, the rest left associative.
+      const int next = op == ExprOp::kPower ? precedence : precedence + 1;
+      const std::uint32_t rhs = parse_binary(next, depth + 1);
+      lhs = add_node(op, at, lhs, rhs);
+    }
+  }
+
+  bool peek_operator(ExprOp& op, int& precedence, std::uint32_t& width) {
+    skip_space();
+    if (pos_ >= end_) return false;
+    const char c = src_[pos_];
+    width = 1;
+    switch (c) {
+      case '+': op = ExprOp::kAdd; precedence = 3; return true;
+      case '-': op = ExprOp::kSubtract; precedence = 3; return true;
+      case '/': op = ExprOp::kDivide; precedence = 4; return true;
+      case '*':
+        if (pos_ + 1 < end_ && src_[pos_ + 1] == '*') {
+          op = ExprOp::kPower;
+          precedence = 5;
+          width = 2;
+        } else {
+          op = ExprOp::kMultiply;
+          precedence = 4;
+        }
+        return true;
+      default: break;
+    }
+    if (!is_alpha(c)) return false;
+    const std::string word = peek_letters();
+    for (const auto& candidate : kWordOps) {
+      if (candidate.name == word) {
+        op = candidate.op;
+        precedence = candidate.precedence;
+        width = static_cast<std::uint32_t>(word.size());
+        return true;
+      }
+    }
+    return false;
+  }
+
+  std::uint32_t add_number(std::uint32_t at, double v) {
+    const std::uint32_t node = add_node(ExprOp::kNumber, at);
+    p_.exprs[node].number = v;
+    return node;
+  }
+
+  std::uint32_t add_node(ExprOp op, std::uint32_t at, std::uint32_t lhs = kNone,
+                         std::uint32_t rhs = kNone) {
+    ExprNode n;
+    n.op = op;
+    n.offset = at;
+    n.lhs = lhs;
+    n.rhs = rhs;
+    p_.exprs.push_back(n);
+    return static_cast<std::uint32_t>(p_.exprs.size() - 1);
+  }
+
+  void skip_paren_comment() {
+    const std::uint32_t at = pos_;
+    const auto close = src_.find(')', pos_);
+    if (close == std::string_view::npos || close >= end_) {
+      throw LineError{at, "comment '(' not closed on its line"};
+    }
+    check_comment_bytes(pos_, static_cast<std::uint32_t>(close));
+    pos_ = static_cast<std::uint32_t>(close + 1);
+  }
+
+  void check_comment_bytes(std::uint32_t from, std::uint32_t to) const {
+    const void* nul = std::memchr(src_.data() + from, '\0', to - from);
+    if (nul) {
+      throw LineError{static_cast<std::uint32_t>(static_cast<const char*>(nul) - src_.data()),
+                      "NUL byte in NC text"};
+    }
+  }
+
+  void skip_space() {
+    while (pos_ < end_ && is_space(src_[pos_])) ++pos_;
+  }
+
+  Program& p_;
+  Diagnostics& d_;
+  std::string_view src_;
+  std::uint32_t pos_ = 0;
+  std::uint32_t end_ = 0;
+};
+
+}  // namespace
+
+bool ParseResult::ok() const {
+  for (const auto& d : diagnostics) {
+    if (d.severity == Severity::kError) return false;
+  }
+  return true;
+}
+
+ParseResult parse(std::string file, std::string source, const ParseOptions& options) {
+  ParseResult result;
+  result.program.file = std::move(file);
+  result.program.source = std::move(source);
+  Diagnostics diagnostics(result.program.file, options.max_errors);
+  Parser(result.program, diagnostics).run();
+  result.diagnostics = diagnostics.items();
+  return result;
+}
+
+}  // namespace ndcomp::nc

@@ -1,0 +1,4 @@
+add_executable(ndcomp ndcomp.cpp cli_support.cpp check_command.cpp diff_command.cpp)
+target_compile_definitions(ndcomp PRIVATE NDCOMP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(ndcomp PRIVATE ndcomp::parser ndcomp::emitter CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json ndcomp_warnings)

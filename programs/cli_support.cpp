@@ -1,0 +1,54 @@
+#include "cli_support.hpp"
+
+#include <iostream>
+
+#include "ndcomp/core/files.hpp"
+#include "ndcomp/core/units.hpp"
+
+namespace ndcomp::cli {
+
+void ReadOptions::add_to(CLI::App& app) {
+  app.add_flag("--integer-units", integer_units,
+               "Integer coordinates (no decimal point) are least increments of 0.001 mm / "
+               "0.0001 in / 0.001 deg, as on controllers set so");
+  app.add_flag("--no-block-delete", no_block_delete, "Execute '/' blocks (block-delete switch off)");
+  app.add_option("--arc-tolerance", arc_tolerance_mm,
+                 "Allowed difference of an arc's end and start radius [mm] (also 0.1 % of the "
+                 "radius); default 0.0283 mm in G21 and 0.00283 in in G20, as LinuxCNC")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-errors", max_errors, "Stop after this many errors")->check(CLI::PositiveNumber);
+}
+
+nc::ResolveOptions ReadOptions::resolve_options() const {
+  nc::ResolveOptions o;
+  o.integer_unit = integer_units ? 0.001 : 1.0;
+  o.block_delete = !no_block_delete;
+  if (arc_tolerance_mm) {
+    o.arc_radius_tolerance_mm = *arc_tolerance_mm;
+    o.arc_radius_tolerance_inch = *arc_tolerance_mm / units::kMmPerInch;
+  }
+  o.max_errors = max_errors;
+  return o;
+}
+
+void report(const std::string& message) { std::cerr << message << '\n'; }
+
+std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options) {
+  auto text = read_file(path);
+  if (!text) {
+    report(text.error());
+    return std::nullopt;
+  }
+  const std::string name = path == "-" ? "<stdin>" : path;
+  nc::ParseOptions po;
+  po.max_errors = options.max_errors;
+  nc::ParseResult parsed = nc::parse(name, std::move(*text), po);
+  for (const auto& d : parsed.diagnostics) report(d.format());
+  if (!parsed.ok()) return std::nullopt;
+  nc::ResolveResult resolved = nc::resolve(parsed.program, options.resolve_options());
+  for (const auto& d : resolved.diagnostics) report(d.format());
+  if (!resolved.ok()) return std::nullopt;
+  return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath)};
+}
+
+}  // namespace ndcomp::cli

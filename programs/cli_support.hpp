@@ -1,0 +1,42 @@
+#pragma once
+// Shared pieces of the ndcomp subcommands: loading a program with its diagnostics, options
+// common to every command that reads NC text, exit codes.
+
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+
+#include "ndcomp/parser/program.hpp"
+#include "ndcomp/parser/resolve.hpp"
+
+namespace ndcomp::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitBadInput = 1;
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitInternal = 3;
+
+/// Options of every command that reads NC programs.
+struct ReadOptions {
+  bool integer_units = false;
+  bool no_block_delete = false;
+  std::optional<double> arc_tolerance_mm;  ///< replaces the G21 and G20 defaults
+  std::size_t max_errors = 20;
+
+  void add_to(CLI::App& app);
+  [[nodiscard]] nc::ResolveOptions resolve_options() const;
+};
+
+struct LoadedProgram {
+  nc::Program program;
+  nc::Toolpath toolpath;
+};
+
+/// Reads, parses and resolves `path`, printing every diagnostic to stderr; nullopt when there
+/// was an error (the diagnostics say which).
+std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options);
+
+/// Prints `message` (already `file: error: ...` formatted) to stderr.
+void report(const std::string& message);
+
+}  // namespace ndcomp::cli

@@ -1,0 +1,45 @@
+// `ndcomp diff`: block-by-block differences of two programs.
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "ndcomp/emitter/diff.hpp"
+
+namespace ndcomp::cli {
+
+Runner add_diff_command(CLI::App& app) {
+  struct Options {
+    std::string a, b;
+    bool csv = false;
+    bool json = false;
+    bool exit_code = false;
+    ReadOptions read;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("diff", "Align two programs block by block and show how "
+                                             "their moves differ");
+  cmd->add_option("a", o->a, "Original program")->required();
+  cmd->add_option("b", o->b, "Changed program (e.g. the compensated one)")->required();
+  auto* csv = cmd->add_flag("--csv", o->csv, "One CSV row per changed move");
+  cmd->add_flag("--json", o->json, "JSON: summary, per-axis statistics, changed blocks")->excludes(csv);
+  cmd->add_flag("--exit-code", o->exit_code, "Exit 1 when the programs differ (like cmp)");
+  o->read.add_to(*cmd);
+  return [o]() {
+    auto a = load_program(o->a, o->read);
+    auto b = load_program(o->b, o->read);
+    if (!a || !b) return kExitBadInput;
+    const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath);
+    if (o->json) {
+      std::cout << emit::diff_json(a->program, b->program, d).dump(2) << '\n';
+    } else if (o->csv) {
+      std::cout << emit::diff_csv(a->program, b->program, d);
+    } else {
+      std::cout << emit::diff_table(a->program, b->program, d);
+    }
+    return o->exit_code && d.differs() ? kExitBadInput : kExitOk;
+  };
+}
+
+}  // namespace ndcomp::cli

@@ -1,0 +1,37 @@
+// ndcomp: offline precompensation of five-axis NC programs. Only main catches.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+
+#ifndef NDCOMP_VERSION
+#define NDCOMP_VERSION "unknown"
+#endif
+
+int main(int argc, char** argv) {
+  using namespace ndcomp::cli;
+  CLI::App app{"ndcomp: predicts how a five-axis machine moves, measures the datum-free (ND) "
+               "contouring error and corrects the NC program offline"};
+  app.set_version_flag("--version", std::string("ndcomp ") + NDCOMP_VERSION);
+  app.require_subcommand(1);
+  const Runner check = add_check_command(app);
+  const Runner diff = add_diff_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  try {
+    if (app.got_subcommand("check")) return check();
+    if (app.got_subcommand("diff")) return diff();
+  } catch (const std::exception& e) {
+    std::cerr << "ndcomp: internal error: " << e.what() << '\n';
+    return kExitInternal;
+  }
+  return kExitUsage;
+}

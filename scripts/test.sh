@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The whole test suite: set up, build, run every test; then the same suite under
+# AddressSanitizer + UndefinedBehaviorSanitizer in a second build directory.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/bootstrap.sh build
+(cd build && ctest --output-on-failure -j "$(nproc)")
+scripts/bootstrap.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNDCOMP_SANITIZE=ON
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+   ctest --output-on-failure -j "$(nproc)")

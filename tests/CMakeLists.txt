@@ -1,0 +1,21 @@
+include(GoogleTest)
+# Where the shared corpus lives; corpus tests skip visibly where it is absent.
+set(NDCOMP_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/corpus" CACHE PATH "NC corpus folder")
+
+function(ndcomp_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main ndcomp_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  target_compile_definitions(${name} PRIVATE
+    NDCOMP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+    NDCOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    NDCOMP_CORPUS_DIR="${NDCOMP_CORPUS_DIR}"
+    NDCOMP_EXE="$<TARGET_FILE:ndcomp>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(parser)
+add_subdirectory(emitter)
+add_subdirectory(programs)

@@ -1,0 +1,62 @@
+#include "ndcomp/core/files.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace ndcomp {
+namespace {
+
+namespace fs = std::filesystem;
+
+class FilesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ndcomp_files_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::size_t entries() const {
+    return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+  }
+  fs::path dir_;
+};
+
+TEST_F(FilesTest, WritesAndReadsBack) {
+  const std::string path = (dir_ / "out.nc").string();
+  ASSERT_TRUE(write_file_atomically(path, "G0 X1\n"));
+  EXPECT_EQ(*read_file(path), "G0 X1\n");
+  EXPECT_EQ(entries(), 1u);  // no temporary file left
+}
+
+TEST_F(FilesTest, RefusesToOverwriteTheInput) {
+  const std::string path = (dir_ / "in.nc").string();
+  std::ofstream(path) << "original";
+  auto r = write_file_atomically(path, "new", {false, path});
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("would overwrite the input"), std::string::npos);
+  EXPECT_EQ(*read_file(path), "original");
+  ASSERT_TRUE(write_file_atomically(path, "new", {true, path}));
+  EXPECT_EQ(*read_file(path), "new");
+}
+
+TEST_F(FilesTest, MissingDirectoryIsAClearErrorAndLeavesNothing) {
+  auto r = write_file_atomically((dir_ / "no" / "such" / "out.nc").string(), "x");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("cannot create output"), std::string::npos);
+  EXPECT_EQ(entries(), 0u);
+}
+
+TEST_F(FilesTest, ReadErrorsNameThePath) {
+  auto r = read_file((dir_ / "missing.nc").string());
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("missing.nc: error: cannot open"), std::string::npos);
+  auto d = read_file(dir_.string());
+  ASSERT_FALSE(d);
+  EXPECT_NE(d.error().find("is a directory"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ndcomp

@@ -1,0 +1,2 @@
+; error: 2:1: G01 with no feed rate: program F
+G1 X10

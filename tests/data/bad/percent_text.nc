@@ -1,0 +1,2 @@
+; error: 2:2: unexpected 'T' after '%'; a '%' line holds only a program number and comments
+%TEXT

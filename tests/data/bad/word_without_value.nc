@@ -1,0 +1,2 @@
+; error: 2:4: word X has no value
+G0 X Y1

@@ -1,0 +1,205 @@
+// Resolver: modal state, units, distance modes, offsets, feeds, subprograms, parameters.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "ndcomp/core/units.hpp"
+#include "test_support.hpp"
+
+namespace ndcomp::nc {
+namespace {
+
+using test::run;
+constexpr double kTol = 1e-9;
+
+test::Resolved good(const std::string& text, const ResolveOptions& o = {}) {
+  test::Resolved r = run(text, o);
+  EXPECT_TRUE(r.ok()) << r.messages();
+  return r;
+}
+
+std::string first_error(const std::string& text, const ResolveOptions& o = {}) {
+  const test::Resolved r = run(text, o);
+  EXPECT_FALSE(r.ok());
+  return r.messages().substr(0, r.messages().find('\n'));
+}
+
+TEST(Resolve, AbsoluteAndIncrementalMoves) {
+  const auto r = good("G90 G1 X10 Y5 F600\nG91 X1 Y-1\nG0 Z2\n");
+  ASSERT_EQ(r.tp().moves.size(), 3u);
+  EXPECT_NEAR(r.tp().moves[1].end[kX], 11, kTol);
+  EXPECT_NEAR(r.tp().moves[1].end[kY], 4, kTol);
+  EXPECT_EQ(r.tp().moves[2].kind, MoveKind::kRapid);
+  EXPECT_NEAR(r.tp().moves[2].end[kZ], 2, kTol);
+  EXPECT_NEAR(r.tp().moves[0].feed, 10.0, kTol);  // 600 mm/min = 10 mm/s
+}
+
+TEST(Resolve, InchScalesLinearWordsButNeverRotaryWords) {
+  // FreeCAD PR #18103 fixed exactly this: rotary words get no inch factor.
+  const auto r = good("G20 G1 X1 A90 F10\nG21 X1\n");
+  EXPECT_NEAR(r.tp().moves[0].end[kX], 25.4, kTol);
+  EXPECT_NEAR(r.tp().moves[0].end[kA], std::numbers::pi / 2, kTol);
+  EXPECT_NEAR(r.tp().moves[0].feed, 25.4 * 10 / 60, kTol);
+  EXPECT_NEAR(r.tp().moves[1].end[kX], 1, kTol);  // units switch mid-program
+}
+
+TEST(Resolve, IncrementalRotaryMoves) {
+  const auto r = good("G91 G1 B15 F100\nB15\nB-45\n");
+  EXPECT_NEAR(units::rad_to_deg(r.tp().moves[2].end[kB]), -15, 1e-9);
+}
+
+TEST(Resolve, IntegerUnitsAreLeastIncrements) {
+  ResolveOptions o;
+  o.integer_unit = 0.001;
+  const auto r = good("G1 X1500 Y2. Z.5 F100\n", o);
+  EXPECT_NEAR(r.tp().moves[0].end[kX], 1.5, kTol);
+  EXPECT_NEAR(r.tp().moves[0].end[kY], 2.0, kTol);
+  EXPECT_NEAR(r.tp().moves[0].end[kZ], 0.5, kTol);
+}
+
+TEST(Resolve, InverseTimeNeedsFOnEveryFeedBlock) {
+  const auto r = good("G93 G1 X10 A5 F30\nX20 F60\nG0 X0\n");
+  EXPECT_EQ(r.tp().moves[0].feed_mode, FeedMode::kInverseTime);
+  EXPECT_NEAR(r.tp().moves[1].feed, 1.0, kTol);  // F60 = 1/min... stored per second
+  EXPECT_EQ(first_error("G93 G1 X10 F30\nX20\n"),
+            "test.nc:2:1: error: G01 under G93 inverse time needs F in the block");
+}
+
+TEST(Resolve, FeedModeChangeForgetsTheFeed) {
+  EXPECT_EQ(first_error("G94 G1 X1 F100\nG93 G1 X2 F2\nG94 X3\n"),
+            "test.nc:3:5: error: G01 with no feed rate: program F");
+}
+
+TEST(Resolve, WorkOffsetsG10AndG92AndG53) {
+  const auto r = good(
+      "G10 L2 P2 X100 Y50\n"
+      "G55 G0 X0 Y0\n"       // machine 100, 50
+      "G92 X10\n"            // the current point is now X10
+      "G0 X20\n"             // machine 110
+      "G53 G0 X0\n"          // machine 0 -> work X = 0 - (100 + (-10)) = -90
+      "G92.1\n"
+      "G0 X0\n");            // machine 100
+  const auto& m = r.tp().moves;
+  ASSERT_EQ(m.size(), 4u);
+  EXPECT_NEAR(m[0].end[kX], 0, kTol);
+  EXPECT_NEAR(r.tp().frames[m[0].frame].origin[kX], 100, kTol);
+  EXPECT_NEAR(m[1].end[kX], 20, kTol);
+  EXPECT_NEAR(r.tp().frames[m[1].frame].origin[kX], 90, kTol);
+  EXPECT_NEAR(m[2].end[kX], -90, kTol);
+  EXPECT_TRUE(m[2].flags & kMachineCoords);
+  EXPECT_NEAR(m[3].end[kX], 0, kTol);
+  EXPECT_NEAR(r.tp().frames[m[3].frame].origin[kX], 100, kTol);
+}
+
+TEST(Resolve, G28GoesThroughTheIntermediatePointToHome) {
+  const auto r = good("G10 L2 P1 Z-50\nG0 X5 Y5 Z5\nG28 Z10\n");
+  const auto& m = r.tp().moves;
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_NEAR(m[1].end[kZ], 10, kTol);
+  EXPECT_NEAR(m[2].end[kZ], 50, kTol);  // machine 0 in a frame whose origin is -50
+  EXPECT_NEAR(m[2].end[kX], 5, kTol);   // only the named axes go home
+}
+
+TEST(Resolve, ToolLengthAndRtcpState) {
+  const auto r = good("T3 M6\nG43 H3 G0 Z50\nG43.4 H3 G1 X1 F100\nG49 G0 Z100\n");
+  const auto& m = r.tp().moves;
+  EXPECT_EQ(m[0].tool_length, ToolLength::kLength);
+  EXPECT_EQ(m[1].tool_length, ToolLength::kRtcp);
+  EXPECT_EQ(m[2].tool_length, ToolLength::kOff);
+  EXPECT_EQ(r.tp().frames[m[1].frame].length_offset, 3);
+  EXPECT_EQ(r.tp().frames[m[1].frame].tool, 3);
+}
+
+TEST(Resolve, DwellTakesPSeconds) {
+  const auto r = good("G4 P1.5\n");
+  ASSERT_EQ(r.tp().moves.size(), 1u);
+  EXPECT_EQ(r.tp().moves[0].kind, MoveKind::kDwell);
+  EXPECT_DOUBLE_EQ(r.tp().moves[0].feed, 1.5);
+}
+
+TEST(Resolve, ParametersAndExpressions) {
+  const auto r = good(
+      "#1 = 3\n#2 = [#1 * 2 + 1]\n#[#1 + 1] = 4\n"
+      "G1 X#2 Y[#4 MOD 3] Z[SQRT[16] + ABS[-1]] A[ATAN[1]/[1]] B[FIX[2.7] + FUP[0.2]] F100\n"
+      "#1 = 10 X#1\n");  // values on a line are read before its assignments take effect
+  const auto& m = r.tp().moves;
+  EXPECT_NEAR(m[0].end[kX], 7, kTol);
+  EXPECT_NEAR(m[0].end[kY], 1, kTol);
+  EXPECT_NEAR(m[0].end[kZ], 5, kTol);
+  EXPECT_NEAR(units::rad_to_deg(m[0].end[kA]), 45, 1e-9);
+  EXPECT_NEAR(units::rad_to_deg(m[0].end[kB]), 3, 1e-9);
+  EXPECT_NEAR(m[1].end[kX], 3, kTol);
+}
+
+TEST(Resolve, SubprogramCallsWithRepeatCount) {
+  const auto r = good(
+      "%1\nG91 G0 X0\nM98 P10 L3\nM30\n"
+      "%10\nG0 X1\nM98 P20\nM99\n"
+      "%20\nG0 Y1\nM99\n");
+  const auto& m = r.tp().moves;
+  ASSERT_EQ(m.size(), 7u);
+  EXPECT_NEAR(m.back().end[kX], 3, kTol);
+  EXPECT_NEAR(m.back().end[kY], 3, kTol);
+  EXPECT_EQ(r.parsed.program.blocks[m[1].block].line, 6u);  // moves keep their source block
+}
+
+TEST(Resolve, RecursionIsBounded) {
+  EXPECT_EQ(first_error("M98 P1\nM30\nO1\nM98 P1\nM99\n"),
+            "test.nc:4:1: error: M98 P1: subprograms nested deeper than 16 (recursion?)");
+}
+
+TEST(Resolve, EndlessLoopsAreBounded) {
+  ResolveOptions o;
+  o.max_executed_blocks = 10000;
+  EXPECT_NE(first_error("M98 P1 L99999999\nM30\nO1\nG0 X1\nM99\n", o).find("more than 10000 blocks"),
+            std::string::npos);
+}
+
+TEST(Resolve, ModalGroupConflicts) {
+  EXPECT_EQ(first_error("G0 G1 X1\n"), "test.nc:1:4: error: G00 and G01 are in the same modal group");
+  EXPECT_EQ(first_error("G90 G91 X1\n"), "test.nc:1:5: error: G90 and G91 are in the same modal group");
+  EXPECT_EQ(first_error("G1 X1 X2 F1\n"),
+            "test.nc:1:7: error: word X appears twice in the block (first at column 4)");
+  EXPECT_EQ(first_error("G92 G1 X1 F1\n"),
+            "test.nc:1:1: error: G92 and G01 both use the axis words of the block");
+  EXPECT_EQ(first_error("M3 M5\n"), "test.nc:1:4: error: M3 and M5 are in the same modal group");
+}
+
+TEST(Resolve, FanucSafetyLineIsAccepted) {
+  // G80 is Fanuc's group 09, so it may stand with G00 in a safe-start block.
+  const auto r = good("G00 G17 G21 G40 G49 G80 G90\nX1\n");
+  EXPECT_EQ(r.tp().moves[0].kind, MoveKind::kRapid);
+}
+
+TEST(Resolve, UnsupportedCodesAreRefusedByName) {
+  EXPECT_EQ(first_error("G41 D1 G1 X1 F1\n"),
+            "test.nc:1:1: error: G41: cutter radius compensation G41/G42 is not supported; "
+            "program the tool centre path");
+  EXPECT_NE(first_error("G81 Z-1 R1\n").find("canned cycles"), std::string::npos);
+  EXPECT_NE(first_error("G68.2 X0 Y0 Z0 I0 J45 K0\n").find("tilted working plane"), std::string::npos);
+  EXPECT_EQ(first_error("G1 U1 F1\n"),
+            "test.nc:1:4: error: U axis words are not supported (ndcomp machines have X Y Z A B C)");
+  EXPECT_EQ(first_error("G7.3\n"), "test.nc:1:1: error: G07.3 is not a G code of this dialect");
+}
+
+TEST(Resolve, BlockDeleteSwitch) {
+  EXPECT_EQ(good("/G0 X1\nG0 Y1\n").tp().moves.size(), 1u);
+  ResolveOptions o;
+  o.block_delete = false;
+  EXPECT_EQ(good("/G0 X1\nG0 Y1\n", o).tp().moves.size(), 2u);
+}
+
+TEST(Resolve, StopCodesMarkThePreviousMove) {
+  const auto r = good("G1 X1 F100\nM0\nG1 X2\nM30\n");
+  EXPECT_TRUE(r.tp().moves[0].flags & kStopAfter);
+  EXPECT_TRUE(r.tp().moves[1].flags & kStopAfter);
+}
+
+TEST(Resolve, BlocksAfterProgramEndAreNotExecuted) {
+  const auto r = good("G0 X1\nM30\nG0 X2\n");
+  EXPECT_EQ(r.tp().moves.size(), 1u);
+}
+
+}  // namespace
+}  // namespace ndcomp::nc

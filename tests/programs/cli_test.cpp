@@ -1,0 +1,141 @@
+// The ndcomp executable as a user runs it: exit codes, stdout/stderr, output files.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "ndcomp/core/files.hpp"
+#include "test_support.hpp"
+
+namespace ndcomp {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / fmt::format("ndcomp_cli_test_{}", ::getpid());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  RunResult ndcomp(const std::string& args) {
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = fmt::format("cd '{}' && '{}' {} 2>'{}'", NDCOMP_SOURCE_DIR, NDCOMP_EXE,
+                                        args, err.string());
+    RunResult r;
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    char buf[4096];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+    const int status = ::pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.err = test::slurp(err);
+    fs::remove(err);
+    return r;
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  void write(const std::string& name, const std::string& text) {
+    ASSERT_TRUE(write_file_atomically(path(name), text));
+  }
+
+  fs::path dir_;
+};
+
+constexpr const char* kExample = "examples/five_axis_demo.nc";
+
+TEST_F(Cli, CheckPrintsASummary) {
+  const RunResult r = ndcomp(fmt::format("check {}", kExample));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("moves: rapid 7, linear 76, arc_cw 0, arc_ccw 4, dwell 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("axes: X Y Z A B"), std::string::npos);
+  EXPECT_NE(r.out.find("extent A: -15.0000 .. 15.0000 deg"), std::string::npos);
+}
+
+TEST_F(Cli, CheckMovesIsCsv) {
+  const RunResult r = ndcomp(fmt::format("check {} --moves", kExample));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "line,kind,X,Y,Z,A,B,C,cx,cy,cz,plane,feed_mode,feed,rtcp");
+  // Line 11: first G93 block; C unused (empty); feed 1/min.
+  EXPECT_NE(r.out.find("\n11,linear,39.847800,3.486200,-4.479100,1.307300,-0.057100,,,,,XY,inverse_time,171.887000,0\n"),
+            std::string::npos)
+      << r.out.substr(0, 600);
+  EXPECT_NE(r.out.find(",arc_ccw,-10.000000,0.000000,-2.000000,0.000000,0.000000,,0.000000,0.000000,-2.000000,XY,per_minute,300.000000,0\n"),
+            std::string::npos);
+}
+
+TEST_F(Cli, EmitRoundTripIsByteIdentical) {
+  const RunResult r = ndcomp(fmt::format("check {} --emit '{}'", kExample, path("out.nc")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(test::slurp(path("out.nc")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / kExample));
+}
+
+TEST_F(Cli, EmitNeverOverwritesTheInputUnlessAsked) {
+  write("in.nc", "G0 X1\n");
+  RunResult r = ndcomp(fmt::format("check '{0}' --emit '{0}'", path("in.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("output would overwrite the input"), std::string::npos) << r.err;
+  r = ndcomp(fmt::format("check '{0}' --emit '{0}' --in-place", path("in.nc")));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(test::slurp(path("in.nc")), "G0 X1\n");
+}
+
+TEST_F(Cli, BadProgramExitsOneWithLocatedErrorsAndNoOutput) {
+  write("bad.nc", "G0 X1\nG2 X10 Y0 R2 F100\n");
+  const RunResult r = ndcomp(fmt::format("check '{}' --emit '{}'", path("bad.nc"), path("out.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, fmt::format("{}:2:11: error: R2.0000 mm is less than half the chord 4.5000 mm\n",
+                               path("bad.nc")));
+  EXPECT_FALSE(fs::exists(path("out.nc")));
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST_F(Cli, StdinWorks) {
+  const RunResult r = ndcomp("check - --moves < examples/five_axis_demo.nc");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(r.out.size(), 1000u);
+}
+
+TEST_F(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(ndcomp("").code, 2);
+  EXPECT_EQ(ndcomp("check").code, 2);
+  EXPECT_EQ(ndcomp("check a.nc --no-such-option").code, 2);
+  EXPECT_EQ(ndcomp("frobnicate").code, 2);
+  EXPECT_EQ(ndcomp("check --help").code, 0);
+}
+
+TEST_F(Cli, MissingFileIsBadInput) {
+  const RunResult r = ndcomp("check /nonexistent/x.nc");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/nonexistent/x.nc: error: cannot open: No such file or directory\n");
+}
+
+TEST_F(Cli, DiffReportsChangesAndExitCode) {
+  write("a.nc", "G1 X1.000 Y1.000 F100\nG1 X2.000\n");
+  write("b.nc", "G1 X1.000 Y1.000 F100\nG1 X2.010\n");
+  RunResult r = ndcomp(fmt::format("diff '{}' '{}'", path("a.nc"), path("a.nc")));
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(ndcomp(fmt::format("diff '{}' '{}' --exit-code", path("a.nc"), path("a.nc"))).code, 0);
+  r = ndcomp(fmt::format("diff '{}' '{}' --exit-code", path("a.nc"), path("b.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("same 1, changed 1, inserted 0, removed 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("X        0.010000     0.007071 mm"), std::string::npos) << r.out;
+  r = ndcomp(fmt::format("diff '{}' '{}' --json", path("a.nc"), path("b.nc")));
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("\"changed\": 1"), std::string::npos);
+  r = ndcomp(fmt::format("diff '{}' '{}' --csv", path("a.nc"), path("b.nc")));
+  EXPECT_NE(r.out.find("2,2,changed,1,0.010000,0.000000,,,,"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace ndcomp

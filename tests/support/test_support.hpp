@@ -1,0 +1,51 @@
+#pragma once
+// Helpers shared by the test executables: data locations and whole-file reading.
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "ndcomp/parser/program.hpp"
+#include "ndcomp/parser/resolve.hpp"
+
+namespace ndcomp::test {
+
+inline std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// The NC corpus folder: $NDCOMP_CORPUS, else the configured default (../shared/corpus).
+inline std::filesystem::path corpus_dir() {
+  if (const char* env = std::getenv("NDCOMP_CORPUS")) return env;
+  return NDCOMP_CORPUS_DIR;
+}
+
+inline std::filesystem::path data_dir() { return NDCOMP_TEST_DATA_DIR; }
+
+struct Resolved {
+  nc::ParseResult parsed;
+  nc::ResolveResult resolved;
+  bool ok() const { return parsed.ok() && resolved.ok(); }
+  /// All diagnostics, formatted, one per line.
+  std::string messages() const {
+    std::string out;
+    for (const auto& d : parsed.diagnostics) out += d.format() + "\n";
+    for (const auto& d : resolved.diagnostics) out += d.format() + "\n";
+    return out;
+  }
+  const nc::Toolpath& tp() const { return resolved.toolpath; }
+};
+
+inline Resolved run(const std::string& text, const nc::ResolveOptions& options = {},
+                    const std::string& name = "test.nc") {
+  Resolved r{nc::parse(name, text), {}};
+  if (r.parsed.ok()) r.resolved = nc::resolve(r.parsed.program, options);
+  return r;
+}
+
+}  // namespace ndcomp::test
