@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/bootstrap.sh build
 (cd build && ctest --output-on-failure -j "$(nproc)")
-scripts/bootstrap.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNDCOMP_SANITIZE=ON
+# Warnings are enforced by the first build; GCC 12 gives false -Wmaybe-uninitialized under ASan.
+scripts/bootstrap.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNDCOMP_SANITIZE=ON \
+  -DNDCOMP_WARNINGS_AS_ERRORS=OFF
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j "$(nproc)")

@@ -625,7 +625,7 @@ class Resolver {
       if (w_.has(kAxisLetters[i])) {
         named[i] = any = true;
         given[i] = axis_word(i);
-        tp_.axes_used |= 1u << i;
+        tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << i));
       }
     }
     switch (g.code) {
@@ -693,7 +693,7 @@ class Resolver {
     if (g53 && incremental_) throw BlockError{g_offset(530), "G53 in incremental mode G91"};
     for (int i = 0; i < kAxisCount; ++i) {
       if (!w_.has(kAxisLetters[i])) continue;
-      tp_.axes_used |= 1u << i;
+      tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << i));
       const double v = axis_word(i);
       target[i] = g53 ? v - o[i] : incremental_ ? pos_[i] + v : v;
     }

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time on a
+# seed corpus made from ../shared/corpus and examples/ (copied to a scratch folder, not kept).
+# Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+scripts/bootstrap.sh build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DNDCOMP_BUILD_FUZZERS=ON \
+  -DBUILD_TESTING=OFF -DNDCOMP_WARNINGS_AS_ERRORS=OFF
+seeds=$(mktemp -d)
+trap 'rm -rf "$seeds"' EXIT
+find examples tests/data ../shared/corpus -type f \( -name '*.nc' -o -name '*.ngc' -o -name '*.gcode' \) \
+  -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/$(echo "$f" | md5sum | cut -c1-16)"; done
+mkdir -p fuzz/findings
+build-fuzz/fuzz/parser_fuzzer -max_total_time="$seconds" -max_len=65536 -timeout=10 \
+  -rss_limit_mb=2048 -artifact_prefix=fuzz/findings/ -print_final_stats=1 "$seeds" 2>&1 | tail -25
