@@ -1,5 +1,7 @@
 #include "ndcomp/core/files.hpp"
 
+#include "ndcomp/core/memory.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <fmt/format.h>
@@ -49,6 +51,7 @@ Expected<std::string> read_file(const std::string& path) {
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
   if (size > 0) {
+    reserve_huge(content, static_cast<std::size_t>(size));
     content.resize(static_cast<std::size_t>(size));
     in.seekg(0, std::ios::beg);
     in.read(content.data(), size);

@@ -1,5 +1,7 @@
 #include "ndcomp/emitter/emitter.hpp"
 
+#include "ndcomp/core/memory.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -267,7 +269,7 @@ std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& o
   const Formatter f{p, options, styles};
 
   std::string out;
-  out.reserve(p.source.size() + p.source.size() / 8 + 256);
+  reserve_huge(out, p.source.size() + p.source.size() / 8 + 256);
   std::size_t cursor = 0;
   // Header comment: after the opening '%' and program-number lines.
   if (!options.header.empty()) {

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include "ndcomp/core/memory.hpp"
 #include "ndcomp/parser/program.hpp"
 
 namespace ndcomp::nc {
@@ -125,8 +126,8 @@ class Parser {
          ++q) {
       ++lines;
     }
-    p_.blocks.reserve(lines);
-    p_.words.reserve(lines * 6);
+    reserve_huge(p_.blocks, lines);
+    reserve_huge(p_.words, lines * 6);
   }
 
   void parse_block(Block& block) {
@@ -305,10 +306,30 @@ class Parser {
     }
     std::uint32_t node = parse_primary(0);
     if (negative) node = add_node(ExprOp::kNegate, at, node);
-    w.expr = node;
+    w.set_expr(node);
   }
 
   double parse_plain_number() {
+    // Fast path: digits and at most one point with no space inside, parsed in place.
+    std::uint32_t q = pos_;
+    bool digits = false;
+    while (q < end_ && is_digit(src_[q])) ++q, digits = true;
+    if (q < end_ && src_[q] == '.') {
+      ++q;
+      while (q < end_ && is_digit(src_[q])) ++q, digits = true;
+    }
+    const bool simple = digits && (q >= end_ || !(is_space(src_[q]) || src_[q] == '.'));
+    if (simple && q - pos_ < 64) {
+      double value = 0;
+      const auto r = std::from_chars(src_.data() + pos_, src_.data() + q, value);
+      if (r.ec != std::errc()) throw LineError{pos_, "number out of range"};
+      pos_ = q;
+      return value;
+    }
+    return parse_spaced_number();
+  }
+
+  double parse_spaced_number() {
     // Digits and at most one point; spaces inside a number are allowed, as on the controller.
     const std::uint32_t at = pos_;
     std::array<char, 64> buf{};
@@ -354,7 +375,7 @@ class Parser {
     Word w;
     w.letter = '#';
     w.offset = at;
-    w.expr = static_cast<std::uint32_t>(p_.assignments.size());
+    w.set_expr(static_cast<std::uint32_t>(p_.assignments.size()));
     const std::uint32_t length = pos_ - at;
     if (length > std::numeric_limits<std::uint16_t>::max()) {
       throw LineError{at, fmt::format("assignment of {} bytes; at most 65535", length)};

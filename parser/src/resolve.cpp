@@ -9,6 +9,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "ndcomp/core/memory.hpp"
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::nc {
@@ -151,7 +152,7 @@ class Resolver {
 
   ResolveResult run() {
     index_programs();
-    tp_.moves.reserve(p_.blocks.size());
+    reserve_huge(tp_.moves, p_.blocks.size());
     if (!d_.saturated()) execute();
     ResolveResult r;
     r.toolpath = std::move(tp_);
@@ -389,11 +390,11 @@ class Resolver {
     w_.clear();
     for (const Word* w = p_.begin_words(b); w != p_.end_words(b); ++w) {
       if (w->letter == '#') {
-        const Assignment& a = p_.assignments[w->expr];
+        const Assignment& a = p_.assignments[w->expr()];
         w_.assignments.emplace_back(a.target, eval(a.value));
         continue;
       }
-      const double v = w->is_literal() ? w->value : eval(w->expr);
+      const double v = w->is_literal() ? w->value : eval(w->expr());
       if (!std::isfinite(v)) {
         throw BlockError{w->offset, fmt::format("word {} has the non-finite value {}", w->letter, v)};
       }

@@ -75,12 +75,12 @@ TEST(Parse, ExpressionsBuildTrees) {
   EXPECT_EQ(p.assignments.size(), 1u);
   EXPECT_EQ(w[1].letter, 'X');
   EXPECT_FALSE(w[1].is_literal());
-  EXPECT_EQ(p.exprs[w[1].expr].op, ExprOp::kDivide);
-  EXPECT_EQ(p.exprs[w[2].expr].op, ExprOp::kNegate);
-  EXPECT_EQ(p.exprs[w[3].expr].op, ExprOp::kFunction);
-  EXPECT_EQ(p.exprs[w[4].expr].op, ExprOp::kAtan2);
+  EXPECT_EQ(p.exprs[w[1].expr()].op, ExprOp::kDivide);
+  EXPECT_EQ(p.exprs[w[2].expr()].op, ExprOp::kNegate);
+  EXPECT_EQ(p.exprs[w[3].expr()].op, ExprOp::kFunction);
+  EXPECT_EQ(p.exprs[w[4].expr()].op, ExprOp::kAtan2);
   // ** is right associative: 2 ** (3 ** 2)
-  const ExprNode& pow = p.exprs[w[5].expr];
+  const ExprNode& pow = p.exprs[w[5].expr()];
   EXPECT_EQ(pow.op, ExprOp::kPower);
   EXPECT_EQ(p.exprs[pow.rhs].op, ExprOp::kPower);
 }

@@ -57,17 +57,25 @@ struct ExprNode {
   Function function = Function::kAbs;
 };
 
-/// One word: a letter and its value. A literal keeps its value here; a computed value
-/// (`X[#1+2]`, `X#3`) keeps the root of its expression in `expr`. The letter '#' marks a
-/// parameter assignment; then `expr` indexes Program::assignments.
+/// One word: a letter and its value. A literal keeps its value; a computed value
+/// (`X[#1+2]`, `X#3`) keeps the root of its expression (expr()). The letter '#' marks a
+/// parameter assignment; then expr() indexes Program::assignments. 16 bytes: a program of
+/// millions of blocks holds several words per block.
 struct Word {
-  double value = 0;
-  std::uint32_t expr = kNone;
+  double value = 0;            ///< the literal, or the expression index when computed
   std::uint32_t offset = 0;    ///< byte offset of the letter in the source
   std::uint16_t length = 0;    ///< bytes from the letter to the end of the value
   char letter = 0;             ///< upper case
-  [[nodiscard]] bool is_literal() const { return expr == kNone; }
+  bool computed = false;
+
+  [[nodiscard]] bool is_literal() const { return !computed; }
+  [[nodiscard]] std::uint32_t expr() const { return static_cast<std::uint32_t>(value); }
+  void set_expr(std::uint32_t index) {
+    value = index;
+    computed = true;
+  }
 };
+static_assert(sizeof(Word) == 16);
 
 /// `#target = value`.
 struct Assignment {
