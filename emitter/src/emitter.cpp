@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <array>
 #include <cmath>
 #include <optional>
@@ -95,12 +96,9 @@ struct Formatter {
     return " ";
   }
 
-  /// Text of block b with word values replaced/added (values sorted by nothing in particular).
-  std::string edited_block(const Block& b, const std::vector<WordValue>& values) const {
-    const std::string_view text = p.text(b);
-    std::string out;
-    out.reserve(text.size() + 16 * values.size());
-    std::vector<bool> done(values.size(), false);
+  /// Appends block b with word values replaced or added; `values` has one entry per letter.
+  void edited_block(std::string& out, const Block& b, const std::vector<WordValue>& values) const {
+    Done done;
     std::size_t cursor = b.offset;
     const Word* last_word = nullptr;
     for (const Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
@@ -146,8 +144,22 @@ struct Formatter {
       out += value_text(nullptr, values[i].letter, values[i].value);
     }
     out.append(p.source, cursor, b.offset + b.length - cursor);
-    return out;
   }
+
+  /// Which of a block's values are written: at most one value per letter, so 64 bits suffice.
+  struct Done {
+    std::uint64_t bits = 0;
+    struct Ref {
+      std::uint64_t& bits;
+      std::size_t i;
+      operator bool() const { return bits & (std::uint64_t{1} << i); }  // NOLINT
+      Ref& operator=(bool v) {
+        if (v) bits |= std::uint64_t{1} << i;
+        return *this;
+      }
+    };
+    Ref operator[](std::size_t i) { return {bits, i}; }
+  };
 
   bool has_letter(const Block& b, char letter) const {
     for (const Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
@@ -170,7 +182,7 @@ struct Formatter {
   std::string inserted_block(const Block& like, const std::vector<WordValue>& values) const {
     std::string out;
     const std::string_view sep = separator(like);
-    std::vector<bool> done(values.size(), false);
+    Done done;
     auto append_word = [&](char letter, const std::string& value) {
       if (!out.empty()) out += sep;
       out += letter;
@@ -182,7 +194,8 @@ struct Formatter {
       for (std::size_t i = 0; i < values.size(); ++i) {
         if (!done[i] && values[i].letter == w->letter) {
           append_word(w->letter, value_text(w, w->letter, values[i].value));
-          done[i] = replaced = true;
+          done[i] = true;
+          replaced = true;
           break;
         }
       }
@@ -241,17 +254,18 @@ NumberStyle number_style(std::string_view text) {
 }
 
 std::string format_number(double value, const NumberStyle& style) {
-  const double scale = std::pow(10.0, style.decimals);
-  double rounded = std::round(value * scale) / scale;
+  static constexpr std::array<double, 10> kPow10{1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+  const int decimals = std::clamp(style.decimals, 0, 9);
+  double rounded = std::round(value * kPow10[decimals]) / kPow10[decimals];
   if (rounded == 0) rounded = 0;  // no "-0"
-  std::string s = fmt::format("{:.{}f}", rounded, style.decimals);
-  if (s == "-0" || s.find_first_not_of("-0.") == std::string::npos) {
-    if (s[0] == '-') s.erase(0, 1);
-  }
-  if (style.point && style.decimals == 0) s += '.';
+  std::array<char, 64> buf;
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), rounded,
+                               std::chars_format::fixed, decimals);
+  std::string s(buf.data(), r.ptr);
+  if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  if (style.point && decimals == 0) s += '.';
   if (!style.leading_zero) {
-    const bool neg = s[0] == '-';
-    const std::size_t digit = neg ? 1 : 0;
+    const std::size_t digit = s[0] == '-' ? 1 : 0;
     if (s.size() > digit + 1 && s[digit] == '0' && s[digit + 1] == '.') s.erase(digit, 1);
   }
   if (style.plus && s[0] != '-') s.insert(s.begin(), '+');
@@ -259,12 +273,25 @@ std::string format_number(double value, const NumberStyle& style) {
 }
 
 std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& options) {
-  auto changes = edit.changes_;
-  std::stable_sort(changes.begin(), changes.end(),
-                   [](const auto& a, const auto& b) { return a.block < b.block; });
-  auto inserts = edit.inserts_;
-  std::stable_sort(inserts.begin(), inserts.end(),
-                   [](const auto& a, const auto& b) { return a.after_block < b.after_block; });
+  // Edits made in program order (the usual case) are used as they are; others are sorted.
+  auto in_order = [](const auto& items, auto key) {
+    auto sorted = items;
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [&](const auto& a, const auto& b) { return key(a) < key(b); });
+    return sorted;
+  };
+  auto by_block = [](const ProgramEdit::Change& c) { return c.block; };
+  auto by_after = [](const ProgramEdit::Insert& i) { return i.after_block; };
+  std::vector<ProgramEdit::Change> sorted_changes;
+  std::vector<ProgramEdit::Insert> sorted_inserts;
+  const bool changes_sorted = std::is_sorted(edit.changes_.begin(), edit.changes_.end(),
+      [&](const auto& a, const auto& b) { return by_block(a) < by_block(b); });
+  const bool inserts_sorted = std::is_sorted(edit.inserts_.begin(), edit.inserts_.end(),
+      [&](const auto& a, const auto& b) { return by_after(a) < by_after(b); });
+  if (!changes_sorted) sorted_changes = in_order(edit.changes_, by_block);
+  if (!inserts_sorted) sorted_inserts = in_order(edit.inserts_, by_after);
+  const auto& changes = changes_sorted ? edit.changes_ : sorted_changes;
+  const auto& inserts = inserts_sorted ? edit.inserts_ : sorted_inserts;
   StyleBook styles(p);
   const Formatter f{p, options, styles};
 
@@ -308,7 +335,11 @@ std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& o
       if (same != values.end()) same->value = changes[ci].value;
       else values.push_back({changes[ci].letter, changes[ci].value});
     }
-    out += values.empty() ? std::string(p.text(b)) : f.edited_block(b, values);
+    if (values.empty()) {
+      out += p.text(b);
+    } else {
+      f.edited_block(out, b, values);
+    }
     cursor = b.offset + b.length;
     const std::string_view eol = terminator(p, b);
     for (; ii < inserts.size() && inserts[ii].after_block == bi; ++ii) {

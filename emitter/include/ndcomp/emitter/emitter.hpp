@@ -36,6 +36,7 @@ class ProgramEdit {
 
  private:
   friend std::string emit(const nc::Program&, const ProgramEdit&, const struct EmitOptions&);
+
   struct Change {
     std::uint32_t block;
     char letter;
