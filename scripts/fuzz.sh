@@ -13,4 +13,5 @@ find examples tests/data ../shared/corpus -type f \( -name '*.nc' -o -name '*.ng
   -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/$(echo "$f" | md5sum | cut -c1-16)"; done
 mkdir -p fuzz/findings
 build-fuzz/fuzz/parser_fuzzer -max_total_time="$seconds" -max_len=65536 -timeout=10 \
-  -rss_limit_mb=2048 -artifact_prefix=fuzz/findings/ -print_final_stats=1 "$seeds" 2>&1 | tail -25
+  -rss_limit_mb=2048 -artifact_prefix=fuzz/findings/ -print_final_stats=1 "$seeds" 2>&1 |
+  grep -E "INITED|DONE|Done [0-9]|ERROR|SUMMARY|stat::|Test unit written"

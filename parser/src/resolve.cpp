@@ -11,6 +11,7 @@
 
 #include "ndcomp/core/memory.hpp"
 #include "ndcomp/core/units.hpp"
+#include "ndcomp/parser/geometry.hpp"
 
 namespace ndcomp::nc {
 namespace {
@@ -83,8 +84,14 @@ GInfo classify_g(int code10) {
     case 520: return {{}, "local coordinate system G52 is not supported; use G92 or G54-G59"};
     default: break;
   }
-  if ((code10 >= 730 && code10 <= 740) || (code10 >= 810 && code10 <= 890)) {
-    return {{}, "canned cycles (G73, G74, G81-G89) are not supported; expand them in CAM"};
+  switch (code10) {
+    case 730: case 810: case 820: case 830: case 850: case 860: case 890:
+      return {Group::kCannedCycle};
+    case 740: case 840: return {{}, "tapping cycles G74/G84 are not supported (spindle-synchronised "
+                                    "feed); expand them in CAM"};
+    case 760: case 870: case 880: return {{}, "boring cycles G76/G87/G88 are not supported; expand "
+                                              "them in CAM"};
+    default: break;
   }
   if (code10 >= 700 && code10 <= 760) return {{}, "lathe cycles G70-G76 are not supported"};
   return {};
@@ -531,10 +538,7 @@ class Resolver {
       if (!w_.has('P')) throw BlockError{non_modal[0].offset, "G04 needs the dwell time P [s]"};
       const double t = w_['P'];
       if (t < 0) throw BlockError{w_.at('P'), fmt::format("negative dwell time P{}", t)};
-      Move mv = base_move(b, MoveKind::kDwell);
-      mv.end = pos_;
-      mv.feed = t;
-      tp_.moves.push_back(mv);
+      push_dwell(b, t);
     }
     if (const auto& g = group(Group::kPlane)) {
       plane_ = g->code == 170 ? Plane::kXY : g->code == 180 ? Plane::kZX : Plane::kYZ;
@@ -566,7 +570,19 @@ class Resolver {
     }
     if (const auto& g = group(Group::kDistance)) incremental_ = g->code == 910;
     if (const auto& g = group(Group::kArcDistance)) absolute_ijk_ = g->code == 901;
-    if (const auto& g = group(Group::kMotion)) motion_ = g->code;
+    if (const auto& g = group(Group::kMotion)) {
+      if (const auto& c = group(Group::kCannedCycle); c && c->code != 800) {
+        throw BlockError{c->offset, fmt::format("{} and {} in one block: a motion code cancels "
+                                                "the cycle", g_name(g->code), g_name(c->code))};
+      }
+      motion_ = g->code;
+      cancel_cycle();
+    }
+    if (const auto& g = group(Group::kCannedCycle)) {
+      if (g->code == 800) cancel_cycle();
+      else cycle_ = g->code;
+    }
+    if (const auto& g = group(Group::kReturnMode)) retract_to_r_ = g->code == 990;
 
     const bool axes = (w_.present & axis_mask()) != 0;
     const bool g53 = !non_modal.empty() && non_modal[0].code == 530;
@@ -581,7 +597,8 @@ class Resolver {
       non_modal_axes(b, g);
     }
     if (axes && !axes_consumed) {
-      motion(b, g53);
+      if (cycle_ != 0 && !g53) canned_cycle(b);
+      else motion(b, g53);
     } else if (g53) {
       throw BlockError{non_modal[0].offset, "G53 needs axis words"};
     }
@@ -727,12 +744,131 @@ class Resolver {
     pos_ = target;
   }
 
+  // ---- canned cycles (LinuxCNC / Fanuc semantics) -------------------------------------------
+  void cancel_cycle() {
+    cycle_ = 0;
+    cycle_r_.reset();
+    cycle_bottom_.reset();
+    cycle_q_.reset();
+    cycle_dwell_s_.reset();
+  }
+
+  /// One cycle block: a rise to R when below it, then per repeat (L): position in the plane at
+  /// the current height, down to R, the cycle's own motion, back to the clearance height
+  /// (G98: the height before the block, or R when that was lower; G99: R). In G91, X Y and R
+  /// are increments from the current point and the bottom an increment from R.
+  void canned_cycle(const Block& b) {
+    const PlaneAxes pa = plane_axes(plane_);
+    const int d = pa.normal;  // the drilling axis: Z in G17, Y in G18, X in G19
+    const char dl = kAxisLetters[d];
+    const std::uint32_t at = g_offset(cycle_) != kNone ? g_offset(cycle_) : first_axis_offset();
+    const std::string name = g_name(cycle_);
+    if (feed_mode_ == FeedMode::kInverseTime) {
+      throw BlockError{at, fmt::format("{} cannot run under G93 inverse time", name)};
+    }
+    for (int i = kA; i < kAxisCount; ++i) {
+      if (w_.has(kAxisLetters[i])) {
+        throw BlockError{w_.at(kAxisLetters[i]), fmt::format("{} word in canned cycle {}",
+                                                             kAxisLetters[i], name)};
+      }
+    }
+    use('R'), use('L'), use('P'), use('Q');
+    if (w_.has('R')) cycle_r_ = linear_word('R');
+    if (w_.has(dl)) cycle_bottom_ = linear_word(dl);
+    if (w_.has('Q')) cycle_q_ = linear_word('Q');
+    if (w_.has('P')) cycle_dwell_s_ = w_['P'];
+    if (!cycle_r_) throw BlockError{at, fmt::format("{} needs R, the retract plane", name)};
+    if (!cycle_bottom_) throw BlockError{at, fmt::format("{} needs {}, the hole bottom", name, dl)};
+    if (feed_ <= 0) throw BlockError{at, fmt::format("{} with no feed rate: program F", name)};
+    const bool pecks = cycle_ == 730 || cycle_ == 830;
+    if (pecks && (!cycle_q_ || *cycle_q_ <= 0)) {
+      throw BlockError{at, fmt::format("{} needs a positive peck depth Q", name)};
+    }
+    const bool dwells = cycle_ == 820 || cycle_ == 860 || cycle_ == 890;
+    if (dwells && (!cycle_dwell_s_ || *cycle_dwell_s_ < 0)) {
+      throw BlockError{at, fmt::format("{} needs the dwell time P [s]", name)};
+    }
+    int repeats = 1;
+    if (w_.has('L')) {
+      const double l = w_['L'];
+      if (l < 0 || l != std::floor(l)) {
+        throw BlockError{w_.at('L'), fmt::format("repeat count L{} is not a whole number", l)};
+      }
+      repeats = static_cast<int>(l);
+    }
+    double height = pos_[d];
+    const double r = incremental_ ? height + *cycle_r_ : *cycle_r_;
+    const double bottom = incremental_ ? r + *cycle_bottom_ : *cycle_bottom_;
+    if (bottom > r) {
+      throw BlockError{at, fmt::format("{} hole bottom {}{:.4f} mm is above the R plane {:.4f} mm",
+                                       name, dl, bottom, r)};
+    }
+    tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << d));
+    auto along = [&](double value) {
+      AxisVector t = pos_;
+      t[d] = value;
+      return t;
+    };
+    if (height < r) {
+      push_rapid(b, along(r));
+      height = r;
+    }
+    const double clear = retract_to_r_ ? r : height;
+    for (int k = 0; k < repeats; ++k) {
+      // Position in the plane at the current height, then down to R.
+      AxisVector hole = pos_;
+      for (int axis : {pa.first, pa.second}) {
+        const char c = kAxisLetters[axis];
+        if (!w_.has(c)) continue;
+        tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << axis));
+        hole[axis] = incremental_ ? pos_[axis] + axis_word(axis) : axis_word(axis);
+      }
+      push_rapid(b, hole);
+      if (pos_[d] != r) push_rapid(b, along(r));
+      drill(b, r, bottom, clear, along);
+    }
+  }
+
+  template <typename Along>
+  void drill(const Block& b, double r, double bottom, double clear, Along along) {
+    // The cycles as LinuxCNC and Fanuc run them: G81 drill, G82 drill and dwell, G73 chip
+    // breaking, G83 peck (out to the clearance height between pecks), G85 bore (feed out),
+    // G86 bore and dwell (rapid out), G89 bore, dwell, feed out.
+    // Retraction of G73 and approach clearance of G83 (LinuxCNC: 0.010 in, = 0.254 mm).
+    constexpr double kPeckClearanceMm = 0.254;
+    auto feed_to = [&](double h) { push_move(b, MoveKind::kLinear, along(h)); };
+    auto rapid_to = [&](double h) { push_rapid(b, along(h)); };
+    switch (cycle_) {
+      case 730:
+      case 830:
+        for (double depth = r - *cycle_q_; depth > bottom; depth -= *cycle_q_) {
+          feed_to(depth);
+          if (cycle_ == 830) rapid_to(clear);  // G83 clears chips; G73 only breaks them
+          rapid_to(depth + kPeckClearanceMm);
+        }
+        feed_to(bottom);
+        rapid_to(clear);
+        return;
+      case 810: feed_to(bottom); rapid_to(clear); return;
+      case 820: case 860:
+        feed_to(bottom);
+        push_dwell(b, *cycle_dwell_s_);
+        rapid_to(clear);
+        return;
+      case 850: case 890:
+        feed_to(bottom);
+        if (cycle_ == 890) push_dwell(b, *cycle_dwell_s_);
+        feed_to(clear);
+        return;
+      default: return;
+    }
+  }
+
   Arc arc(const AxisVector& target) {
     // In-plane axes (first, second), the normal axis, and the centre offset letters.
-    int a1 = kX, a2 = kY, an = kZ;
-    char l1 = 'I', l2 = 'J';
-    if (plane_ == Plane::kZX) a1 = kZ, a2 = kX, an = kY, l1 = 'K', l2 = 'I';
-    if (plane_ == Plane::kYZ) a1 = kY, a2 = kZ, an = kX, l1 = 'J', l2 = 'K';
+    const PlaneAxes pa = plane_axes(plane_);
+    const int a1 = pa.first, a2 = pa.second, an = pa.normal;
+    const char l1 = "IJK"[a1], l2 = "IJK"[a2];  // centre offset letters of the in-plane axes
     const bool cw = motion_ == 20;
     const std::uint32_t at = motion_offset();
     Arc a;
@@ -914,11 +1050,18 @@ class Resolver {
     return mv;
   }
 
-  void push_rapid(const Block& b, const AxisVector& target) {
-    Move mv = base_move(b, MoveKind::kRapid);
+  void push_move(const Block& b, MoveKind kind, const AxisVector& target) {
+    Move mv = base_move(b, kind);
     mv.end = target;
     tp_.moves.push_back(mv);
     pos_ = target;
+  }
+  void push_rapid(const Block& b, const AxisVector& target) { push_move(b, MoveKind::kRapid, target); }
+  void push_dwell(const Block& b, double seconds) {
+    Move mv = base_move(b, MoveKind::kDwell);
+    mv.end = pos_;
+    mv.feed = seconds;
+    tp_.moves.push_back(mv);
   }
 
   const Program& p_;
@@ -941,6 +1084,9 @@ class Resolver {
   FeedMode feed_mode_ = FeedMode::kPerMinute;
   double feed_ = 0;
   int motion_ = 0;
+  int cycle_ = 0;  // active canned cycle (G code x 10), 0 for none
+  bool retract_to_r_ = false;  // G99
+  std::optional<double> cycle_r_, cycle_bottom_, cycle_q_, cycle_dwell_s_;  // [mm], [s]
   ToolLength tool_length_ = ToolLength::kOff;
   int length_offset_ = 0;
   int tool_ = 0;

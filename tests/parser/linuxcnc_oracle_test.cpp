@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <regex>
 #include <vector>
 
@@ -157,6 +158,16 @@ CaseResult compare_case(const fs::path& dir) {
   return r;
 }
 
+// Cases where LinuxCNC and ndcomp differ for a reason worked out by hand. Each must keep
+// differing (else the entry is stale); any other disagreement fails the test.
+const std::map<std::string, std::string> kKnownDisagreements{
+    {"m98m99/05-M98-loops",
+     "G91 G99 G81 in a sub repeated by M98 L: LinuxCNC takes each repetition's incremental R "
+     "plane from the height before the first call (0.25 in) although its own canonical calls "
+     "left the tool at R (0.5 in); ndcomp takes the increment from where the tool is, as the "
+     "G91 rule says"},
+};
+
 TEST(LinuxCncOracle, MotionAgreesWithExpectedCanonCalls) {
   const fs::path interp = test::corpus_dir() / "linuxcnc-tests" / "interp";
   if (!fs::exists(interp)) GTEST_SKIP() << "corpus not found at " << interp << " (set NDCOMP_CORPUS)";
@@ -178,8 +189,12 @@ TEST(LinuxCncOracle, MotionAgreesWithExpectedCanonCalls) {
       continue;
     }
     ++compared;
+    const auto known = kKnownDisagreements.find(name);
     if (r.agrees) {
       ++agreed;
+      EXPECT_EQ(known, kKnownDisagreements.end()) << name << " agrees now: drop its entry";
+    } else if (known != kKnownDisagreements.end()) {
+      std::cout << fmt::format("[ oracle   ] known disagreement {}: {} ({})\n", name, r.why, known->second);
     } else {
       ADD_FAILURE() << name << ": " << r.why;
     }
@@ -190,7 +205,7 @@ TEST(LinuxCncOracle, MotionAgreesWithExpectedCanonCalls) {
     std::cout << fmt::format("[ oracle   ]   not compared ({}): {}\n", n, reason);
   }
   // Measured: see the README's oracle figures; fewer means a regression in the dialect.
-  EXPECT_GE(compared, 7);
+  EXPECT_GE(compared, 15);
 }
 
 }  // namespace

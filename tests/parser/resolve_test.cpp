@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <fmt/format.h>
+
 #include "ndcomp/core/units.hpp"
 #include "test_support.hpp"
 
@@ -176,11 +178,50 @@ TEST(Resolve, UnsupportedCodesAreRefusedByName) {
   EXPECT_EQ(first_error("G41 D1 G1 X1 F1\n"),
             "test.nc:1:1: error: G41: cutter radius compensation G41/G42 is not supported; "
             "program the tool centre path");
-  EXPECT_NE(first_error("G81 Z-1 R1\n").find("canned cycles"), std::string::npos);
+  EXPECT_NE(first_error("G84 Z-1 R1 F10\n").find("tapping cycles"), std::string::npos);
   EXPECT_NE(first_error("G68.2 X0 Y0 Z0 I0 J45 K0\n").find("tilted working plane"), std::string::npos);
   EXPECT_EQ(first_error("G1 U1 F1\n"),
             "test.nc:1:4: error: U axis words are not supported (ndcomp machines have X Y Z A B C)");
   EXPECT_EQ(first_error("G7.3\n"), "test.nc:1:1: error: G07.3 is not a G code of this dialect");
+}
+
+/// End points of the moves as (kind letter, drilling-axis value) pairs, for cycle checks.
+std::string trace(const test::Resolved& r, int axis) {
+  std::string out;
+  for (const auto& m : r.tp().moves) {
+    out += "RLCCD"[static_cast<int>(m.kind)];
+    out += fmt::format("{:g} ", std::round(m.end[axis] * 1e6) / 1e6);
+  }
+  return out;
+}
+
+TEST(Resolve, CannedCycleG83PecksOutToTheClearanceHeight) {
+  // Start Z10, R2, bottom -5, Q2.5: pecks at -0.5 and -3, then the bottom; G98 clears to 10.
+  const auto r = good("G0 X0 Y0 Z10\nG98 G83 X5 Y5 Z-5 R2 Q2.5 F100\nG80\n");
+  EXPECT_EQ(trace(r, kZ), "R10 R10 R2 L-0.5 R10 R-0.246 L-3 R10 R-2.746 L-5 R10 ");
+  EXPECT_NEAR(r.tp().moves[1].end[kX], 5, kTol);
+}
+
+TEST(Resolve, CannedCycleG99InG18DrillsAlongY) {
+  // G18: the drilling axis is Y, the hole position Z and X; G99 returns to R.
+  const auto r = good("G0 X0 Y20 Z0\nG18 G99 G81 X3 Z4 Y-6 R1 F100\nX6\nG80\n");
+  EXPECT_EQ(trace(r, kY), "R20 R20 R1 L-6 R1 R1 L-6 R1 ");
+  EXPECT_NEAR(r.tp().moves[5].end[kX], 6, kTol);  // the modal cycle repeats at the next point
+  EXPECT_NEAR(r.tp().moves[5].end[kZ], 4, kTol);
+}
+
+TEST(Resolve, CannedCycleIncrementalRepeatsAndDwell) {
+  // G91: R from the current height (10 - 4 = 6), bottom from R (6 - 3 = 3); L3 holes 10 mm apart.
+  const auto r = good("G0 X0 Z10\nG91 G82 X10 R-4 Z-3 P0.5 L3 F100\nG90 G80\n");
+  EXPECT_EQ(trace(r, kZ), "R10 R10 R6 L3 D3 R10 R10 R6 L3 D3 R10 R10 R6 L3 D3 R10 ");
+  EXPECT_NEAR(r.tp().moves.back().end[kX], 30, kTol);
+  EXPECT_DOUBLE_EQ(r.tp().moves[4].feed, 0.5);
+}
+
+TEST(Resolve, MotionCodeCancelsTheCycle) {
+  const auto r = good("G0 Z10\nG81 X1 Z-1 R2 F100\nG0 X5\n");
+  EXPECT_EQ(r.tp().moves.back().kind, MoveKind::kRapid);
+  EXPECT_NEAR(r.tp().moves.back().end[kZ], 10, kTol);  // a plain rapid, no drilling
 }
 
 TEST(Resolve, BlockDeleteSwitch) {
