@@ -297,6 +297,7 @@ class Parser {
     if (pos_ < end_ && (is_digit(src_[pos_]) || src_[pos_] == '.')) {
       const double v = parse_plain_number();
       w.value = negative ? -v : v;
+      if (last_point_) w.flags |= Word::kDecimalPoint;
       return;
     }
     if (pos_ >= end_ || !(src_[pos_] == '[' || src_[pos_] == '#' ||
@@ -313,8 +314,10 @@ class Parser {
     // Fast path: digits and at most one point with no space inside, parsed in place.
     std::uint32_t q = pos_;
     bool digits = false;
+    last_point_ = false;
     while (q < end_ && is_digit(src_[q])) ++q, digits = true;
     if (q < end_ && src_[q] == '.') {
+      last_point_ = true;
       ++q;
       while (q < end_ && is_digit(src_[q])) ++q, digits = true;
     }
@@ -344,7 +347,7 @@ class Parser {
         digits = true;
       } else if (c == '.') {
         if (point) throw LineError{q, "number has a second decimal point"};
-        point = true;
+        point = last_point_ = true;
       } else if (is_space(c)) {
         ++q;
         continue;
@@ -586,6 +589,7 @@ class Parser {
   std::string_view src_;
   std::uint32_t pos_ = 0;
   std::uint32_t end_ = 0;
+  bool last_point_ = false;  // the last number parsed had a decimal point
 };
 
 }  // namespace

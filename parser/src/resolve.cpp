@@ -425,7 +425,7 @@ class Resolver {
       w_.present |= 1u << i;
       w_.value[i] = v;
       w_.offset[i] = w->offset;
-      w_.has_point[i] = !w->is_literal() || p_.text(*w).find('.') != std::string_view::npos;
+      w_.has_point[i] = w->has_point();
     }
   }
 

@@ -224,6 +224,37 @@ TEST(Resolve, MotionCodeCancelsTheCycle) {
   EXPECT_NEAR(r.tp().moves.back().end[kZ], 10, kTol);  // a plain rapid, no drilling
 }
 
+TEST(Resolve, ExactStopFlagsAndPerRevolutionFeed) {
+  const auto r = good("G95 G1 X1 F0.1\nG9 X2\nX3\nG61 X4\nG64 X5\n");
+  const auto& m = r.tp().moves;
+  EXPECT_EQ(m[0].feed_mode, FeedMode::kPerRevolution);
+  EXPECT_DOUBLE_EQ(m[0].feed, 0.1);  // mm/rev, not per second
+  EXPECT_FALSE(m[0].flags & kExactStop);
+  EXPECT_TRUE(m[1].flags & kExactStop);  // G09: this block only
+  EXPECT_FALSE(m[2].flags & kExactStop);
+  EXPECT_TRUE(m[3].flags & kExactStop);  // G61: modal
+  EXPECT_FALSE(m[4].flags & kExactStop);
+}
+
+TEST(Resolve, G30AndAdditionalWorkOffsets) {
+  const auto r = good("G10 L2 P7 X-100\nG54.1 P1 G0 X0\nG30\n");
+  const auto& m = r.tp().moves;
+  EXPECT_NEAR(r.tp().frames[m[0].frame].origin[kX], -100, kTol);
+  EXPECT_EQ(r.tp().frames[m[0].frame].work_offset, 7);
+  EXPECT_NEAR(m[1].end[kX], 100, kTol);  // the G30 point is machine 0
+}
+
+TEST(Resolve, M99InTheMainProgramEndsItWithAWarning) {
+  const auto r = good("G0 X1\nM99\nG0 X2\n");
+  EXPECT_EQ(r.tp().moves.size(), 1u);
+  EXPECT_NE(r.messages().find("warning: M99 in the main program"), std::string::npos);
+}
+
+TEST(Resolve, UnusedWordsAreWarnedAbout) {
+  const auto r = good("G1 X1 F100 Q3\n");
+  EXPECT_EQ(r.messages(), "test.nc:1:12: warning: Q word has no effect in this block\n");
+}
+
 TEST(Resolve, BlockDeleteSwitch) {
   EXPECT_EQ(good("/G0 X1\nG0 Y1\n").tp().moves.size(), 1u);
   ResolveOptions o;

@@ -66,13 +66,18 @@ struct Word {
   std::uint32_t offset = 0;    ///< byte offset of the letter in the source
   std::uint16_t length = 0;    ///< bytes from the letter to the end of the value
   char letter = 0;             ///< upper case
-  bool computed = false;
+  std::uint8_t flags = 0;      ///< kComputed, kDecimalPoint
 
-  [[nodiscard]] bool is_literal() const { return !computed; }
+  static constexpr std::uint8_t kComputed = 1;
+  static constexpr std::uint8_t kDecimalPoint = 2;  ///< a literal written with a '.'
+
+  [[nodiscard]] bool is_literal() const { return !(flags & kComputed); }
+  /// A computed value, or a literal with a decimal point: not in least increments.
+  [[nodiscard]] bool has_point() const { return flags & (kComputed | kDecimalPoint); }
   [[nodiscard]] std::uint32_t expr() const { return static_cast<std::uint32_t>(value); }
   void set_expr(std::uint32_t index) {
     value = index;
-    computed = true;
+    flags = kComputed;
   }
 };
 static_assert(sizeof(Word) == 16);
