@@ -125,19 +125,15 @@ DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const To
     if (info.type == dtl::SES_COMMON) {
       pair_blocks(static_cast<std::uint32_t>(info.beforeIdx - 1),
                   static_cast<std::uint32_t>(info.afterIdx - 1));
-    } else if (info.type == dtl::SES_ADD) {
-      BlockDiff d;
-      d.status = BlockStatus::kInserted;
-      d.b_block = static_cast<std::uint32_t>(info.afterIdx - 1);
-      d.unpaired_moves = mb.count(*d.b_block);
-      ++r.inserted;
-      r.blocks.push_back(std::move(d));
     } else {
+      // A block of one program only: inserted into b, or removed from a.
+      const bool added = info.type == dtl::SES_ADD;
       BlockDiff d;
-      d.status = BlockStatus::kRemoved;
-      d.a_block = static_cast<std::uint32_t>(info.beforeIdx - 1);
-      d.unpaired_moves = ma.count(*d.a_block);
-      ++r.removed;
+      d.status = added ? BlockStatus::kInserted : BlockStatus::kRemoved;
+      const auto block = static_cast<std::uint32_t>((added ? info.afterIdx : info.beforeIdx) - 1);
+      (added ? d.b_block : d.a_block) = block;
+      d.unpaired_moves = (added ? mb : ma).count(block);
+      ++(added ? r.inserted : r.removed);
       r.blocks.push_back(std::move(d));
     }
   }
