@@ -21,9 +21,12 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(dtl REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(parser)
+add_subdirectory(kinematics)
 add_subdirectory(emitter)
 add_subdirectory(programs)
 

@@ -17,5 +17,6 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(parser)
+add_subdirectory(kinematics)
 add_subdirectory(emitter)
 add_subdirectory(programs)

@@ -1,0 +1,45 @@
+#pragma once
+/// Forward and inverse kinematics, derived from a Machine's chains.
+
+#include <Eigen/Core>
+
+#include "ndcomp/core/expected.hpp"
+#include "ndcomp/kinematics/machine.hpp"
+
+namespace ndcomp::kin {
+
+/// Tool tip [mm] and tool axis (unit, tip -> spindle) in the workpiece frame.
+struct ToolPose {
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+};
+
+/// Axes -> tool pose: P_w = T_bw^-1 T_bT (0, 0, -L), axis = R_bw^T R_bT e_z.
+ToolPose forward(const Machine& m, const JointVector& q);
+
+/// d(tip, axis)/dq: rows x y z i j k, columns X Y Z A B C [mm/mm, mm/rad, 1/mm, 1/rad]
+/// (zero columns for axes the machine lacks); by automatic differentiation of the chain.
+Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVector& q);
+
+struct InverseOptions {
+  /// A direction closer than this [rad] to a rotary axis whose turn does not change the tool
+  /// axis there makes that axis undetermined: it keeps its previous value.
+  double singular_tolerance_rad = 1e-9;
+  bool check_limits = true;
+};
+
+struct InverseSolution {
+  JointVector q = JointVector::Zero();
+  bool singular = false;  ///< a rotary axis was undetermined and kept its previous value
+};
+
+/// Tool pose -> axes, the solution nearest `previous` (rotary axes taken to the turn nearest
+/// their previous value: continuous through +-180 deg where unlimited). Fails with a message
+/// when the tool axis is out of reach or every solution violates a limit (naming the axis,
+/// the value and the limits).
+Expected<InverseSolution> inverse(const Machine& m,
+                                  const ToolPose& target,
+                                  const JointVector& previous,
+                                  const InverseOptions& options = {});
+
+}  // namespace ndcomp::kin

@@ -1,0 +1,93 @@
+#pragma once
+/// A machine: its kinematic chains, tool length, axis limits, servo tables and interpolator
+/// settings, read from a TOML machine file (machines/*.toml; see the README's reference).
+/// Internal units: mm, radians, seconds.
+
+#include <Eigen/Core>
+#include <array>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
+
+namespace ndcomp::kin {
+
+/// Axes in NC-word order; a JointVector holds X Y Z [mm], A B C [rad] (unused axes 0).
+enum Axis : int { kX, kY, kZ, kA, kB, kC };
+inline constexpr int kAxisCount = 6;
+inline constexpr std::array<char, kAxisCount> kAxisLetters{'X', 'Y', 'Z', 'A', 'B', 'C'};
+constexpr bool is_rotary(int axis) { return axis >= kA; }
+using JointVector = Eigen::Matrix<double, kAxisCount, 1>;
+
+/// One elementary transform of a chain. A translation moves along, a rotation turns about, a
+/// principal direction of the current frame (x, y or z, with a sign); it is driven by an axis
+/// or fixed (a fixed translation may be any vector).
+struct ChainElement {
+  enum class Kind { kTranslate, kRotate };
+  Kind kind = Kind::kTranslate;
+  int direction = 2;          ///< 0 x, 1 y, 2 z
+  double sign = 1.0;          ///< -1 for "-x" etc.
+  int axis = -1;              ///< driving axis (Axis), or -1 when fixed
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< fixed translation [mm]
+  double angle_rad = 0;       ///< fixed rotation
+  SourceLocation where;
+};
+
+struct AxisLimits {
+  double min = 0, max = 0;  ///< position [mm | rad]
+  bool continuous = false;  ///< a rotary axis without position limits
+  double velocity = 0;      ///< [mm/s | rad/s]
+  double acceleration = 0;  ///< [mm/s^2 | rad/s^2]
+  double jerk = 0;          ///< [mm/s^3 | rad/s^3]
+};
+
+/// An axis' `servo` table: named numbers (or lists of numbers), in file order. Their meaning is
+/// the predictor's; here they are only read and checked to be finite numbers.
+struct ServoTable {
+  std::vector<std::pair<std::string, std::vector<double>>> values;
+};
+
+struct InterpolatorSettings {
+  double period_s = 0.001;          ///< interpolation period T_ipo
+  double servo_period_s = 0.000125;
+  int lookahead_blocks = 64;
+};
+
+struct Machine {
+  std::string name;
+  std::string description;
+  std::string file;  ///< where it was read from
+  std::vector<ChainElement> workpiece_chain;  ///< machine base -> workpiece frame
+  std::vector<ChainElement> tool_chain;       ///< machine base -> tool frame
+  double tool_length_mm = 0;  ///< tool tip at (0, 0, -L) in the tool frame; tool axis +z
+  std::array<bool, kAxisCount> has_axis{};
+  std::array<AxisLimits, kAxisCount> limits{};
+  std::array<ServoTable, kAxisCount> servo{};
+  InterpolatorSettings interpolator;
+  std::array<int, 2> rotary_axes{-1, -1};  ///< the two rotary axes, in chain order
+
+  /// Checks a joint vector against the position limits; the message names the axis, the value
+  /// and the limits in file units.
+  [[nodiscard]] std::optional<std::string> limit_violation(const JointVector& q) const;
+};
+
+struct MachineResult {
+  std::optional<Machine> machine;
+  std::vector<Diagnostic> diagnostics;
+};
+
+/// Reads a machine file's text. Every problem is a diagnostic naming the file, line, column,
+/// key and offending value.
+MachineResult parse_machine(const std::string& file, const std::string& text);
+
+/// Reads a machine file ("ab-table" or another shipped name without ".toml" reads the
+/// built-in copy of that machine).
+MachineResult load_machine(const std::string& path_or_name);
+
+/// The TOML text of the shipped machines, compiled in (name -> text).
+const std::vector<std::pair<std::string, std::string>>& builtin_machines();
+inline constexpr const char* kDefaultMachine = "ab-table";
+
+}  // namespace ndcomp::kin

@@ -1,0 +1,265 @@
+// Forward kinematics, its Jacobian and inverse kinematics, all from the chains of a Machine.
+#include "ndcomp/kinematics/kinematics.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numbers>
+#include <unsupported/Eigen/AutoDiff>
+
+#include "ndcomp/core/units.hpp"
+
+namespace ndcomp::kin {
+namespace {
+
+constexpr double kTwoPi = 2 * std::numbers::pi;
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+/// R <- R * Rot(direction, angle): only the two columns across the direction change.
+template <typename T>
+void rotate_columns(Mat3<T>& r, int direction, const T& angle) {
+  using std::cos;
+  using std::sin;
+  const int a = (direction + 1) % 3, b = (direction + 2) % 3;
+  const T c = cos(angle), s = sin(angle);
+  const Vec3<T> ca = r.col(a), cb = r.col(b);
+  r.col(a) = ca * c + cb * s;
+  r.col(b) = cb * c - ca * s;
+}
+
+/// Pose of the end of a chain in the base frame.
+template <typename T>
+struct ChainPose {
+  Mat3<T> r = Mat3<T>::Identity();
+  Vec3<T> t = Vec3<T>::Zero();
+};
+
+template <typename T>
+ChainPose<T> evaluate(const std::vector<ChainElement>& chain, const Eigen::Matrix<T, kAxisCount, 1>& q) {
+  ChainPose<T> f;
+  for (const ChainElement& e : chain) {
+    if (e.kind == ChainElement::Kind::kTranslate) {
+      if (e.axis < 0) f.t += f.r * e.offset.cast<T>();
+      else f.t += f.r.col(e.direction) * (q[e.axis] * e.sign);
+    } else {
+      rotate_columns(f.r, e.direction, e.axis < 0 ? T(e.angle_rad) : T(q[e.axis] * e.sign));
+    }
+  }
+  return f;
+}
+
+template <typename T>
+void forward_t(const Machine& m, const Eigen::Matrix<T, kAxisCount, 1>& q, Vec3<T>& tip, Vec3<T>& axis) {
+  const ChainPose<T> w = evaluate(m.workpiece_chain, q);
+  const ChainPose<T> tool = evaluate(m.tool_chain, q);
+  const Vec3<T> tip_base = tool.t - tool.r.col(2) * T(m.tool_length_mm);
+  tip = w.r.transpose() * (tip_base - w.t);
+  axis = w.r.transpose() * tool.r.col(2);
+}
+
+/// Rotation about unit axis u by angle.
+Eigen::Matrix3d rotation(const Eigen::Vector3d& u, double angle) {
+  return Eigen::AngleAxisd(angle, u).toRotationMatrix();
+}
+
+/// The angle that turns a into b about unit axis u (both projected on the plane across u).
+double turn_angle(const Eigen::Vector3d& u, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d pa = a - u * u.dot(a), pb = b - u * u.dot(b);
+  return std::atan2(u.dot(pa.cross(pb)), pa.dot(pb));
+}
+
+/// The tool axis as a product w = M0 Rot(e1, s1 q[j1]) M1 Rot(e2, s2 q[j2]) M2 e_z, collected
+/// from both chains (the workpiece side transposed: w = R_bw^T R_bT e_z).
+struct RotaryModel {
+  Eigen::Matrix3d m0, m1, m2;
+  Eigen::Vector3d e1, e2;
+  double s1 = 1, s2 = 1;
+  int j1 = -1, j2 = -1;
+};
+
+RotaryModel rotary_model(const Machine& m) {
+  RotaryModel r;
+  Eigen::Matrix3d acc = Eigen::Matrix3d::Identity();
+  int found = 0;
+  auto joint = [&](const ChainElement& e, double s) {
+    Eigen::Vector3d unit = Eigen::Vector3d::Zero();
+    unit[e.direction] = 1.0;
+    (found == 0 ? r.m0 : r.m1) = acc;
+    (found == 0 ? r.e1 : r.e2) = unit;
+    (found == 0 ? r.s1 : r.s2) = s;
+    (found == 0 ? r.j1 : r.j2) = e.axis;
+    acc.setIdentity();
+    ++found;
+  };
+  auto fixed = [&](const ChainElement& e, double angle) {
+    Eigen::Vector3d unit = Eigen::Vector3d::Zero();
+    unit[e.direction] = 1.0;
+    acc = acc * rotation(unit, angle);
+  };
+  for (auto it = m.workpiece_chain.rbegin(); it != m.workpiece_chain.rend(); ++it) {
+    if (it->kind != ChainElement::Kind::kRotate) continue;
+    if (it->axis >= 0) joint(*it, -it->sign);
+    else fixed(*it, -it->sign * it->angle_rad);
+  }
+  for (const ChainElement& e : m.tool_chain) {
+    if (e.kind != ChainElement::Kind::kRotate) continue;
+    if (e.axis >= 0) joint(e, e.sign);
+    else fixed(e, e.sign * e.angle_rad);
+  }
+  r.m2 = acc;
+  return r;
+}
+
+/// The value theta + 2 pi k nearest `previous` that the axis' limits allow, if any.
+std::optional<double> nearest_turn(double theta, double previous, const AxisLimits& l, bool check) {
+  const double k = std::round((previous - theta) / kTwoPi);
+  const double near = theta + k * kTwoPi;
+  if (l.continuous || !check) return near;
+  std::optional<double> best;
+  for (double c : {near, near - kTwoPi, near + kTwoPi}) {
+    if (c < l.min - 1e-12 || c > l.max + 1e-12) continue;
+    if (!best || std::fabs(c - previous) < std::fabs(*best - previous)) best = c;
+  }
+  return best;
+}
+
+std::string degrees(double rad) { return fmt::format("{:.4f}", units::rad_to_deg(rad)); }
+
+}  // namespace
+
+ToolPose forward(const Machine& m, const JointVector& q) {
+  ToolPose p;
+  forward_t<double>(m, q, p.tip, p.axis);
+  return p;
+}
+
+Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVector& q) {
+  using Derivatives = Eigen::Matrix<double, kAxisCount, 1>;
+  using Dual = Eigen::AutoDiffScalar<Derivatives>;
+  Eigen::Matrix<Dual, kAxisCount, 1> qd;
+  for (int i = 0; i < kAxisCount; ++i) qd[i] = Dual(q[i], kAxisCount, i);
+  Vec3<Dual> tip, axis;
+  forward_t<Dual>(m, qd, tip, axis);
+  Eigen::Matrix<double, 6, kAxisCount> j;
+  for (int r = 0; r < 3; ++r) {
+    j.row(r) = tip[r].derivatives().transpose();
+    j.row(3 + r) = axis[r].derivatives().transpose();
+  }
+  for (int i = 0; i < kAxisCount; ++i) {
+    if (!m.has_axis[i]) j.col(i).setZero();
+  }
+  return j;
+}
+
+Expected<InverseSolution> inverse(const Machine& m,
+                                  const ToolPose& target,
+                                  const JointVector& previous,
+                                  const InverseOptions& options) {
+  const double norm = target.axis.norm();
+  if (!(std::fabs(norm - 1.0) < 1e-6)) {
+    return Error{fmt::format("tool axis ({:.6f}, {:.6f}, {:.6f}) is not a unit vector (length {:.6f})",
+                             target.axis.x(), target.axis.y(), target.axis.z(), norm)};
+  }
+  // Orientation: p = Rot(u1, f1) Rot(u2, f2) v (Paden-Kahan subproblem 2), angles q = s * f.
+  const RotaryModel rm = rotary_model(m);
+  const Eigen::Vector3d p = rm.m0.transpose() * (target.axis / norm);
+  const Eigen::Vector3d u1 = rm.e1, u2 = rm.m1 * rm.e2, v = rm.m1 * rm.m2 * Eigen::Vector3d::UnitZ();
+  InverseSolution best;
+  best.q = previous;
+  struct Candidate {
+    double f1, f2;
+  };
+  std::array<Candidate, 2> candidates{};
+  int count = 0;
+  const double prev_f1 = previous[rm.j1] / rm.s1, prev_f2 = previous[rm.j2] / rm.s2;
+  if (p.cross(u1).norm() < options.singular_tolerance_rad) {
+    // The first rotary axis turns the tool axis about itself: undetermined, keep it.
+    const Eigen::Vector3d c = rotation(u1, -prev_f1) * p;
+    candidates[count++] = {prev_f1, turn_angle(u2, v, c)};
+    best.singular = true;
+  } else if (v.cross(u2).norm() < options.singular_tolerance_rad) {
+    const Eigen::Vector3d c = rotation(u2, prev_f2) * v;
+    candidates[count++] = {turn_angle(u1, c, p), prev_f2};
+    best.singular = true;
+  } else {
+    const double k = u1.dot(u2);
+    const double den = k * k - 1;
+    const double alpha = (k * u2.dot(v) - u1.dot(p)) / den;
+    const double beta = (k * u1.dot(p) - u2.dot(v)) / den;
+    const Eigen::Vector3d n = u1.cross(u2);
+    const double g2 = (1.0 - alpha * alpha - beta * beta - 2 * alpha * beta * k) / n.squaredNorm();
+    if (g2 < -1e-12) {
+      return Error{fmt::format("tool axis ({:.6f}, {:.6f}, {:.6f}) is out of reach of the rotary axes "
+                               "{} and {}", target.axis.x(), target.axis.y(), target.axis.z(),
+                               kAxisLetters[rm.j1], kAxisLetters[rm.j2])};
+    }
+    const double g = std::sqrt(std::max(0.0, g2));
+    for (double sign : {1.0, -1.0}) {
+      const Eigen::Vector3d c = alpha * u1 + beta * u2 + sign * g * n;
+      candidates[count++] = {turn_angle(u1, c, p), turn_angle(u2, v, c)};
+      if (g == 0) break;
+    }
+  }
+  std::optional<double> best_cost;
+  JointVector rejected = previous;
+  for (int i = 0; i < count; ++i) {
+    JointVector q = previous;
+    const auto a = nearest_turn(rm.s1 * candidates[i].f1, previous[rm.j1], m.limits[rm.j1], options.check_limits);
+    const auto b = nearest_turn(rm.s2 * candidates[i].f2, previous[rm.j2], m.limits[rm.j2], options.check_limits);
+    if (!a || !b) {
+      rejected[rm.j1] = a.value_or(rm.s1 * candidates[i].f1);
+      rejected[rm.j2] = b.value_or(rm.s2 * candidates[i].f2);
+      continue;
+    }
+    q[rm.j1] = *a;
+    q[rm.j2] = *b;
+    const double cost = std::fabs(*a - previous[rm.j1]) + std::fabs(*b - previous[rm.j2]);
+    if (!best_cost || cost < *best_cost - 1e-12) {
+      best_cost = cost;
+      best.q = q;
+    }
+  }
+  if (!best_cost) {
+    const auto why = m.limit_violation(rejected);
+    return Error{fmt::format("tool axis ({:.6f}, {:.6f}, {:.6f}) needs {}", target.axis.x(),
+                             target.axis.y(), target.axis.z(),
+                             why.value_or(fmt::format("{} {} deg and {} {} deg, outside the limits",
+                                                      kAxisLetters[rm.j1], degrees(rejected[rm.j1]),
+                                                      kAxisLetters[rm.j2], degrees(rejected[rm.j2]))))};
+  }
+  // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin.
+  Eigen::Vector3d w0 = Eigen::Vector3d::Zero(), t0 = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d wc = Eigen::Matrix3d::Zero(), tc = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d wr = Eigen::Matrix3d::Identity(), tr = Eigen::Matrix3d::Identity();
+  auto pass = [&](const std::vector<ChainElement>& chain, Eigen::Vector3d& t, Eigen::Matrix3d& c, Eigen::Matrix3d& r) {
+    for (const ChainElement& e : chain) {
+      if (e.kind == ChainElement::Kind::kRotate) {
+        rotate_columns<double>(r, e.direction, e.axis < 0 ? e.angle_rad : best.q[e.axis] * e.sign);
+      } else if (e.axis < 0) {
+        t += r * e.offset;
+      } else {
+        c.col(e.axis) += r.col(e.direction) * e.sign;
+      }
+    }
+  };
+  pass(m.workpiece_chain, w0, wc, wr);
+  pass(m.tool_chain, t0, tc, tr);
+  const Eigen::Vector3d a = wr.transpose() * (t0 - tr.col(2) * m.tool_length_mm - w0);
+  const Eigen::Matrix3d mm = wr.transpose() * (tc - wc);
+  const Eigen::Vector3d lin = mm.partialPivLu().solve(target.tip - a);
+  best.q.head<3>() = lin;
+  if (options.check_limits) {
+    if (const auto why = m.limit_violation(best.q)) {
+      return Error{fmt::format("tool tip ({:.4f}, {:.4f}, {:.4f}) mm needs {}", target.tip.x(),
+                               target.tip.y(), target.tip.z(), *why)};
+    }
+  }
+  return best;
+}
+
+}  // namespace ndcomp::kin

@@ -1,0 +1,137 @@
+// Machine files: the shipped ones load; broken ones give their documented diagnostic.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "ndcomp/core/units.hpp"
+#include "ndcomp/kinematics/machine.hpp"
+
+namespace ndcomp::kin {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Machine, ShippedFilesLoadAndMatchTheBuiltInCopies) {
+  const fs::path dir = fs::path(NDCOMP_SOURCE_DIR) / "machines";
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".toml") continue;
+    ++n;
+    const MachineResult r = load_machine(e.path().string());
+    ASSERT_TRUE(r.machine) << r.diagnostics[0].format();
+    EXPECT_EQ(r.machine->name, e.path().stem().string());
+    const auto& builtins = builtin_machines();
+    const auto it = std::find_if(builtins.begin(), builtins.end(),
+                                 [&](const auto& b) { return b.first == r.machine->name; });
+    ASSERT_NE(it, builtins.end());
+    EXPECT_EQ(it->second, slurp(e.path()));
+  }
+  EXPECT_EQ(n, 5);
+}
+
+TEST(Machine, AbTableDefaults) {
+  const MachineResult r = load_machine(kDefaultMachine);
+  ASSERT_TRUE(r.machine);
+  const Machine& m = *r.machine;
+  EXPECT_DOUBLE_EQ(m.limits[kX].velocity, 250.0);
+  EXPECT_DOUBLE_EQ(m.limits[kX].acceleration, 500.0);
+  EXPECT_DOUBLE_EQ(m.limits[kA].max, units::deg_to_rad(120));
+  EXPECT_TRUE(m.limits[kB].continuous);
+  EXPECT_EQ(m.rotary_axes[0], kA);
+  EXPECT_EQ(m.rotary_axes[1], kB);
+  EXPECT_DOUBLE_EQ(m.interpolator.period_s, 0.001);
+  EXPECT_FALSE(m.has_axis[kC]);
+}
+
+TEST(Machine, ServoTablesAreReadAsNumbers) {
+  const std::string text = R"(name = "t"
+tool_length = 50
+workpiece_chain = [{ rotate = "x", axis = "A" }, { rotate = "z", axis = "C" }]
+tool_chain = [{ translate = "x", axis = "X" }, { translate = "y", axis = "Y" }, { translate = "z", axis = "Z" }]
+[axes.X]
+min = -1
+max = 1
+velocity = 1
+acceleration = 1
+jerk = 1
+[axes.X.servo]
+kp = 30
+poles = [1.5, -2.0]
+[axes.Y]
+min = -1
+max = 1
+velocity = 1
+acceleration = 1
+jerk = 1
+[axes.Z]
+min = -1
+max = 1
+velocity = 1
+acceleration = 1
+jerk = 1
+[axes.A]
+min = -90
+max = 90
+velocity = 1
+acceleration = 1
+jerk = 1
+[axes.C]
+continuous = true
+velocity = 1
+acceleration = 1
+jerk = 1
+)";
+  const MachineResult r = parse_machine("t.toml", text);
+  ASSERT_TRUE(r.machine) << r.diagnostics[0].format();
+  ASSERT_EQ(r.machine->servo[kX].values.size(), 2u);
+  EXPECT_EQ(r.machine->servo[kX].values[1].first, "poles");
+  EXPECT_EQ(r.machine->servo[kX].values[1].second, (std::vector<double>{1.5, -2.0}));
+}
+
+class BadMachine : public ::testing::TestWithParam<fs::path> {};
+
+TEST_P(BadMachine, GivesItsDocumentedDiagnostic) {
+  const std::string text = slurp(GetParam());
+  static const std::regex header(R"(^# error: (\d+):(\d+): (.*))");
+  std::smatch match;
+  const std::string first = text.substr(0, text.find('\n'));
+  ASSERT_TRUE(std::regex_match(first, match, header)) << GetParam();
+  const std::string name = GetParam().filename().string();
+  const MachineResult r = parse_machine(name, text);
+  ASSERT_FALSE(r.machine);
+  ASSERT_FALSE(r.diagnostics.empty());
+  EXPECT_EQ(r.diagnostics[0].format(),
+            fmt::format("{}:{}:{}: error: {}", name, match[1].str(), match[2].str(), match[3].str()));
+}
+
+std::vector<fs::path> bad_machines() {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(fs::path(NDCOMP_TEST_DATA_DIR) / "bad_machines")) {
+    out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Folder, BadMachine, ::testing::ValuesIn(bad_machines()),
+                         [](const auto& param_info) { return param_info.param.stem().string(); });
+
+TEST(Machine, MissingFileIsAnError) {
+  const MachineResult r = load_machine("/no/such/machine.toml");
+  ASSERT_FALSE(r.machine);
+  EXPECT_EQ(r.diagnostics[0].format(), "/no/such/machine.toml: error: cannot open: No such file or directory");
+}
+
+}  // namespace
+}  // namespace ndcomp::kin
