@@ -20,16 +20,26 @@ using Vec3 = Eigen::Matrix<T, 3, 1>;
 template <typename T>
 using Mat3 = Eigen::Matrix<T, 3, 3>;
 
-/// R <- R * Rot(direction, angle): only the two columns across the direction change.
+/// R <- R * Rot(direction, angle) given cos and sin: only the two columns across the
+/// direction change.
+template <typename T>
+void rotate_columns(Mat3<T>& r, int direction, const T& c, const T& s) {
+  static constexpr int kNext[3][2] = {{1, 2}, {2, 0}, {0, 1}};
+  const int a = kNext[direction][0], b = kNext[direction][1];
+  for (int i = 0; i < 3; ++i) {
+    const T ra = r(i, a), rb = r(i, b);
+    r(i, a) = ra * c + rb * s;
+    r(i, b) = rb * c - ra * s;
+  }
+}
+
+/// R <- R * Rot(direction, angle).
 template <typename T>
 void rotate_columns(Mat3<T>& r, int direction, const T& angle) {
   using std::cos;
   using std::sin;
-  const int a = (direction + 1) % 3, b = (direction + 2) % 3;
   const T c = cos(angle), s = sin(angle);
-  const Vec3<T> ca = r.col(a), cb = r.col(b);
-  r.col(a) = ca * c + cb * s;
-  r.col(b) = cb * c - ca * s;
+  rotate_columns(r, direction, c, s);
 }
 
 /// Pose of the end of a chain in the base frame.
@@ -57,9 +67,10 @@ template <typename T>
 void forward_t(const Machine& m, const Eigen::Matrix<T, kAxisCount, 1>& q, Vec3<T>& tip, Vec3<T>& axis) {
   const ChainPose<T> w = evaluate(m.workpiece_chain, q);
   const ChainPose<T> tool = evaluate(m.tool_chain, q);
-  const Vec3<T> tip_base = tool.t - tool.r.col(2) * T(m.tool_length_mm);
-  tip = w.r.transpose() * (tip_base - w.t);
-  axis = w.r.transpose() * tool.r.col(2);
+  const Vec3<T> spindle = tool.r.col(2);
+  const Vec3<T> tip_base = tool.t - spindle * T(m.tool_length_mm);
+  tip.noalias() = w.r.transpose() * (tip_base - w.t);
+  axis.noalias() = w.r.transpose() * spindle;
 }
 
 /// Rotation about unit axis u by angle.
@@ -67,57 +78,71 @@ Eigen::Matrix3d rotation(const Eigen::Vector3d& u, double angle) {
   return Eigen::AngleAxisd(angle, u).toRotationMatrix();
 }
 
-/// The angle that turns a into b about unit axis u (both projected on the plane across u).
-double turn_angle(const Eigen::Vector3d& u, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Vector3d pa = a - u * u.dot(a), pb = b - u * u.dot(b);
-  return std::atan2(u.dot(pa.cross(pb)), pa.dot(pb));
-}
-
-/// The tool axis as a product w = M0 Rot(e1, s1 q[j1]) M1 Rot(e2, s2 q[j2]) M2 e_z, collected
-/// from both chains (the workpiece side transposed: w = R_bw^T R_bT e_z).
-struct RotaryModel {
-  Eigen::Matrix3d m0, m1, m2;
-  Eigen::Vector3d e1, e2;
-  double s1 = 1, s2 = 1;
-  int j1 = -1, j2 = -1;
+/// An angle with its cosine and sine.
+struct Turn {
+  double angle = 0, c = 1, s = 0;
+  static Turn of(double angle) { return {angle, std::cos(angle), std::sin(angle)}; }
 };
 
-RotaryModel rotary_model(const Machine& m) {
-  RotaryModel r;
-  Eigen::Matrix3d acc = Eigen::Matrix3d::Identity();
+/// The turn about unit axis u that takes a into b (both projected on the plane across u).
+Turn turn_angle(const Eigen::Vector3d& u, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d pa = a - u * u.dot(a), pb = b - u * u.dot(b);
+  const double y = u.dot(pa.cross(pb)), x = pa.dot(pb);
+  const double r = std::sqrt(x * x + y * y);  // not hypot: 4x slower, and x, y are small
+  if (r == 0) return {};
+  return {std::atan2(y, x), x / r, y / r};
+}
+
+}  // namespace
+
+RotaryProduct rotary_product(const Machine& m) {
+  // w = R_bw^T R_bT e_z: the workpiece chain's rotations reversed and transposed, then the tool
+  // chain's; fixed rotations between the two joints fold into M0, M1, M2.
+  std::array<Eigen::Matrix3d, 3> between;
+  between.fill(Eigen::Matrix3d::Identity());
+  std::array<Eigen::Vector3d, 2> axis;
+  std::array<double, 2> sign{1, 1};
+  std::array<int, 2> joint{-1, -1};
   int found = 0;
-  auto joint = [&](const ChainElement& e, double s) {
+  auto add = [&](const ChainElement& e, double s) {
     Eigen::Vector3d unit = Eigen::Vector3d::Zero();
     unit[e.direction] = 1.0;
-    (found == 0 ? r.m0 : r.m1) = acc;
-    (found == 0 ? r.e1 : r.e2) = unit;
-    (found == 0 ? r.s1 : r.s2) = s;
-    (found == 0 ? r.j1 : r.j2) = e.axis;
-    acc.setIdentity();
-    ++found;
-  };
-  auto fixed = [&](const ChainElement& e, double angle) {
-    Eigen::Vector3d unit = Eigen::Vector3d::Zero();
-    unit[e.direction] = 1.0;
-    acc = acc * rotation(unit, angle);
+    if (e.axis < 0) {
+      between[found] = between[found] * rotation(unit, s * e.angle_rad);
+    } else if (found < 2) {
+      axis[found] = unit;
+      sign[found] = s;
+      joint[found] = e.axis;
+      ++found;
+    }
   };
   for (auto it = m.workpiece_chain.rbegin(); it != m.workpiece_chain.rend(); ++it) {
-    if (it->kind != ChainElement::Kind::kRotate) continue;
-    if (it->axis >= 0) joint(*it, -it->sign);
-    else fixed(*it, -it->sign * it->angle_rad);
+    if (it->kind == ChainElement::Kind::kRotate) add(*it, -it->sign);
   }
   for (const ChainElement& e : m.tool_chain) {
-    if (e.kind != ChainElement::Kind::kRotate) continue;
-    if (e.axis >= 0) joint(e, e.sign);
-    else fixed(e, e.sign * e.angle_rad);
+    if (e.kind == ChainElement::Kind::kRotate) add(e, e.sign);
   }
-  r.m2 = acc;
+  RotaryProduct r;
+  if (found < 2) return r;  // not a five-axis machine: the reader refuses it
+  // w = M0 Rot(e1, f1) M1 Rot(e2, f2) M2 e_z = M0 Rot(e1, f1) Rot(M1 e2, f2) M1 M2 e_z
+  r.m0t = between[0].transpose();
+  r.u1 = axis[0];
+  r.u2 = between[1] * axis[1];
+  r.v = between[1] * between[2] * Eigen::Vector3d::UnitZ();
+  r.s1 = sign[0];
+  r.s2 = sign[1];
+  r.j1 = joint[0];
+  r.j2 = joint[1];
   return r;
 }
 
+namespace {
+
 /// The value theta + 2 pi k nearest `previous` that the axis' limits allow, if any.
 std::optional<double> nearest_turn(double theta, double previous, const AxisLimits& l, bool check) {
-  const double k = std::round((previous - theta) / kTwoPi);
+  // Whole turns by truncation of +-0.5 (std::round is a library call on baseline x86-64).
+  const double turns = (previous - theta) * (1.0 / kTwoPi);
+  const auto k = static_cast<double>(static_cast<long long>(turns + (turns >= 0 ? 0.5 : -0.5)));
   const double near = theta + k * kTwoPi;
   if (l.continuous || !check) return near;
   std::optional<double> best;
@@ -166,13 +191,13 @@ Expected<InverseSolution> inverse(const Machine& m,
                              target.axis.x(), target.axis.y(), target.axis.z(), norm)};
   }
   // Orientation: p = Rot(u1, f1) Rot(u2, f2) v (Paden-Kahan subproblem 2), angles q = s * f.
-  const RotaryModel rm = rotary_model(m);
-  const Eigen::Vector3d p = rm.m0.transpose() * (target.axis / norm);
-  const Eigen::Vector3d u1 = rm.e1, u2 = rm.m1 * rm.e2, v = rm.m1 * rm.m2 * Eigen::Vector3d::UnitZ();
+  const RotaryProduct& rm = m.rotary;
+  const Eigen::Vector3d p = rm.m0t * (target.axis / norm);
+  const Eigen::Vector3d &u1 = rm.u1, &u2 = rm.u2, &v = rm.v;
   InverseSolution best;
   best.q = previous;
   struct Candidate {
-    double f1, f2;
+    Turn f1, f2;
   };
   std::array<Candidate, 2> candidates{};
   int count = 0;
@@ -180,11 +205,11 @@ Expected<InverseSolution> inverse(const Machine& m,
   if (p.cross(u1).norm() < options.singular_tolerance_rad) {
     // The first rotary axis turns the tool axis about itself: undetermined, keep it.
     const Eigen::Vector3d c = rotation(u1, -prev_f1) * p;
-    candidates[count++] = {prev_f1, turn_angle(u2, v, c)};
+    candidates[count++] = {Turn::of(prev_f1), turn_angle(u2, v, c)};
     best.singular = true;
   } else if (v.cross(u2).norm() < options.singular_tolerance_rad) {
     const Eigen::Vector3d c = rotation(u2, prev_f2) * v;
-    candidates[count++] = {turn_angle(u1, c, p), prev_f2};
+    candidates[count++] = {turn_angle(u1, c, p), Turn::of(prev_f2)};
     best.singular = true;
   } else {
     const double k = u1.dot(u2);
@@ -206,14 +231,16 @@ Expected<InverseSolution> inverse(const Machine& m,
     }
   }
   std::optional<double> best_cost;
+  const Candidate* chosen = nullptr;
   JointVector rejected = previous;
   for (int i = 0; i < count; ++i) {
     JointVector q = previous;
-    const auto a = nearest_turn(rm.s1 * candidates[i].f1, previous[rm.j1], m.limits[rm.j1], options.check_limits);
-    const auto b = nearest_turn(rm.s2 * candidates[i].f2, previous[rm.j2], m.limits[rm.j2], options.check_limits);
+    const double t1 = rm.s1 * candidates[i].f1.angle, t2 = rm.s2 * candidates[i].f2.angle;
+    const auto a = nearest_turn(t1, previous[rm.j1], m.limits[rm.j1], options.check_limits);
+    const auto b = nearest_turn(t2, previous[rm.j2], m.limits[rm.j2], options.check_limits);
     if (!a || !b) {
-      rejected[rm.j1] = a.value_or(rm.s1 * candidates[i].f1);
-      rejected[rm.j2] = b.value_or(rm.s2 * candidates[i].f2);
+      rejected[rm.j1] = a.value_or(t1);
+      rejected[rm.j2] = b.value_or(t2);
       continue;
     }
     q[rm.j1] = *a;
@@ -222,6 +249,7 @@ Expected<InverseSolution> inverse(const Machine& m,
     if (!best_cost || cost < *best_cost - 1e-12) {
       best_cost = cost;
       best.q = q;
+      chosen = &candidates[i];
     }
   }
   if (!best_cost) {
@@ -232,14 +260,21 @@ Expected<InverseSolution> inverse(const Machine& m,
                                                       kAxisLetters[rm.j1], degrees(rejected[rm.j1]),
                                                       kAxisLetters[rm.j2], degrees(rejected[rm.j2]))))};
   }
-  // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin.
+  // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin. The
+  // joints' cosines and sines come from the orientation solution (q = s f + 2 pi k).
   Eigen::Vector3d w0 = Eigen::Vector3d::Zero(), t0 = Eigen::Vector3d::Zero();
   Eigen::Matrix3d wc = Eigen::Matrix3d::Zero(), tc = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d wr = Eigen::Matrix3d::Identity(), tr = Eigen::Matrix3d::Identity();
   auto pass = [&](const std::vector<ChainElement>& chain, Eigen::Vector3d& t, Eigen::Matrix3d& c, Eigen::Matrix3d& r) {
     for (const ChainElement& e : chain) {
       if (e.kind == ChainElement::Kind::kRotate) {
-        rotate_columns<double>(r, e.direction, e.axis < 0 ? e.angle_rad : best.q[e.axis] * e.sign);
+        if (e.axis < 0) {
+          rotate_columns<double>(r, e.direction, e.angle_rad);
+        } else {
+          const bool first = e.axis == rm.j1;
+          const Turn& f = first ? chosen->f1 : chosen->f2;
+          rotate_columns<double>(r, e.direction, f.c, e.sign * (first ? rm.s1 : rm.s2) * f.s);
+        }
       } else if (e.axis < 0) {
         t += r * e.offset;
       } else {
@@ -251,8 +286,7 @@ Expected<InverseSolution> inverse(const Machine& m,
   pass(m.tool_chain, t0, tc, tr);
   const Eigen::Vector3d a = wr.transpose() * (t0 - tr.col(2) * m.tool_length_mm - w0);
   const Eigen::Matrix3d mm = wr.transpose() * (tc - wc);
-  const Eigen::Vector3d lin = mm.partialPivLu().solve(target.tip - a);
-  best.q.head<3>() = lin;
+  best.q.head<3>() = mm.inverse() * (target.tip - a);
   if (options.check_limits) {
     if (const auto why = m.limit_violation(best.q)) {
       return Error{fmt::format("tool tip ({:.4f}, {:.4f}, {:.4f}) mm needs {}", target.tip.x(),

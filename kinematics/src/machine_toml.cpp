@@ -7,6 +7,7 @@
 
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/core/units.hpp"
+#include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/kinematics/machine.hpp"
 
 namespace ndcomp::kin {
@@ -51,6 +52,7 @@ class Reader {
     axes(root, m, driven_at);
     interpolator(root, m);
     if (d_.has_errors()) return std::nullopt;
+    m.rotary = rotary_product(m);
     return m;
   }
 

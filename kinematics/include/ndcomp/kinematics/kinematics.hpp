@@ -14,6 +14,9 @@ struct ToolPose {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
 };
 
+/// The rotary product of a machine's chains (Machine::rotary), computed when it is read.
+RotaryProduct rotary_product(const Machine& m);
+
 /// Axes -> tool pose: P_w = T_bw^-1 T_bT (0, 0, -L), axis = R_bw^T R_bT e_z.
 ToolPose forward(const Machine& m, const JointVector& q);
 

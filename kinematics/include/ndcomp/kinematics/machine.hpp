@@ -55,6 +55,17 @@ struct InterpolatorSettings {
   int lookahead_blocks = 64;
 };
 
+/// The tool axis as w = M0 Rot(u1, f1) Rot(u2, f2) v, where the angles f are the two rotary
+/// axes' values over a sign (q[j] = s f): both chains' rotations collected into one product,
+/// when the machine is read. inverse() solves it in closed form.
+struct RotaryProduct {
+  Eigen::Matrix3d m0t = Eigen::Matrix3d::Identity();  ///< M0 transposed
+  Eigen::Vector3d u1 = Eigen::Vector3d::UnitX(), u2 = Eigen::Vector3d::UnitY();
+  Eigen::Vector3d v = Eigen::Vector3d::UnitZ();
+  double s1 = 1, s2 = 1;
+  int j1 = -1, j2 = -1;
+};
+
 struct Machine {
   std::string name;
   std::string description;
@@ -67,6 +78,7 @@ struct Machine {
   std::array<ServoTable, kAxisCount> servo{};
   InterpolatorSettings interpolator;
   std::array<int, 2> rotary_axes{-1, -1};  ///< the two rotary axes, in chain order
+  RotaryProduct rotary;                    ///< derived from the chains
 
   /// Checks a joint vector against the position limits; the message names the axis, the value
   /// and the limits in file units.
