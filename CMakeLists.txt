@@ -27,6 +27,7 @@ find_package(tomlplusplus REQUIRED)
 add_subdirectory(core)
 add_subdirectory(parser)
 add_subdirectory(kinematics)
+add_subdirectory(testpiece)
 add_subdirectory(emitter)
 add_subdirectory(programs)
 

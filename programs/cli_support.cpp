@@ -33,6 +33,12 @@ nc::ResolveOptions ReadOptions::resolve_options() const {
 
 void report(const std::string& message) { std::cerr << message << '\n'; }
 
+std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name) {
+  kin::MachineResult r = kin::load_machine(path_or_name);
+  for (const auto& d : r.diagnostics) report(d.format());
+  return std::move(r.machine);
+}
+
 std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options) {
   auto text = read_file(path);
   if (!text) {

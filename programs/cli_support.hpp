@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "ndcomp/kinematics/machine.hpp"
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/resolve.hpp"
 
@@ -15,6 +16,11 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitBadInput = 1;
 inline constexpr int kExitUsage = 2;
 inline constexpr int kExitInternal = 3;
+
+#ifndef NDCOMP_VERSION
+#define NDCOMP_VERSION "unknown"
+#endif
+inline constexpr const char* NDCOMP_VERSION_STRING = NDCOMP_VERSION;
 
 /// Options of every command that reads NC programs.
 struct ReadOptions {
@@ -35,6 +41,9 @@ struct LoadedProgram {
 /// Reads, parses and resolves `path`, printing every diagnostic to stderr; nullopt when there
 /// was an error (the diagnostics say which).
 std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options);
+
+/// Reads a machine file or shipped machine, printing its diagnostics; nullopt on error.
+std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name);
 
 /// Prints `message` (already `file: error: ...` formatted) to stderr.
 void report(const std::string& message);

@@ -11,5 +11,6 @@ using Runner = std::function<int()>;
 
 Runner add_check_command(CLI::App& app);
 Runner add_diff_command(CLI::App& app);
+Runner add_testpiece_command(CLI::App& app);
 
 }  // namespace ndcomp::cli

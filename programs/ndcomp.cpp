@@ -8,18 +8,15 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 
-#ifndef NDCOMP_VERSION
-#define NDCOMP_VERSION "unknown"
-#endif
-
 int main(int argc, char** argv) {
   using namespace ndcomp::cli;
   CLI::App app{"ndcomp: predicts how a five-axis machine moves, measures the datum-free (ND) "
                "contouring error and corrects the NC program offline"};
-  app.set_version_flag("--version", std::string("ndcomp ") + NDCOMP_VERSION);
+  app.set_version_flag("--version", std::string("ndcomp ") + NDCOMP_VERSION_STRING);
   app.require_subcommand(1);
   const Runner check = add_check_command(app);
   const Runner diff = add_diff_command(app);
+  const Runner testpiece = add_testpiece_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -29,6 +26,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("check")) return check();
     if (app.got_subcommand("diff")) return diff();
+    if (app.got_subcommand("testpiece")) return testpiece();
   } catch (const std::exception& e) {
     std::cerr << "ndcomp: internal error: " << e.what() << '\n';
     return kExitInternal;
