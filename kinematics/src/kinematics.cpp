@@ -17,60 +17,56 @@ constexpr double kTwoPi = 2 * std::numbers::pi;
 
 template <typename T>
 using Vec3 = Eigen::Matrix<T, 3, 1>;
-template <typename T>
-using Mat3 = Eigen::Matrix<T, 3, 3>;
 
-/// R <- R * Rot(direction, angle) given cos and sin: only the two columns across the
-/// direction change.
+/// Sine and cosine in one call (glibc's sincos; GCC does not always merge sin and cos itself).
+inline void sin_cos(double angle, double& s, double& c) { __builtin_sincos(angle, &s, &c); }
 template <typename T>
-void rotate_columns(Mat3<T>& r, int direction, const T& c, const T& s) {
-  static constexpr int kNext[3][2] = {{1, 2}, {2, 0}, {0, 1}};
-  const int a = kNext[direction][0], b = kNext[direction][1];
-  for (int i = 0; i < 3; ++i) {
-    const T ra = r(i, a), rb = r(i, b);
-    r(i, a) = ra * c + rb * s;
-    r(i, b) = rb * c - ra * s;
-  }
-}
-
-/// R <- R * Rot(direction, angle).
-template <typename T>
-void rotate_columns(Mat3<T>& r, int direction, const T& angle) {
+void sin_cos(const T& angle, T& s, T& c) {
   using std::cos;
   using std::sin;
-  const T c = cos(angle), s = sin(angle);
-  rotate_columns(r, direction, c, s);
+  s = sin(angle);
+  c = cos(angle);
 }
 
-/// Pose of the end of a chain in the base frame.
+/// Turns vector v by angle (cos c, sin s) about principal direction `direction`.
 template <typename T>
-struct ChainPose {
-  Mat3<T> r = Mat3<T>::Identity();
-  Vec3<T> t = Vec3<T>::Zero();
-};
+void turn(Vec3<T>& v, int direction, const T& c, const T& s) {
+  static constexpr int kNext[3][2] = {{1, 2}, {2, 0}, {0, 1}};
+  const int a = kNext[direction][0], b = kNext[direction][1];
+  const T va = v[a], vb = v[b];
+  v[a] = va * c - vb * s;
+  v[b] = va * s + vb * c;
+}
 
+/// The tool tip point and tool axis carried through one chain element, as a point and a
+/// direction given in the element's output frame are expressed in its input frame (forward),
+/// or the other way (inverse).
 template <typename T>
-ChainPose<T> evaluate(const std::vector<ChainElement>& chain, const Eigen::Matrix<T, kAxisCount, 1>& q) {
-  ChainPose<T> f;
-  for (const ChainElement& e : chain) {
-    if (e.kind == ChainElement::Kind::kTranslate) {
-      if (e.axis < 0) f.t += f.r * e.offset.cast<T>();
-      else f.t += f.r.col(e.direction) * (q[e.axis] * e.sign);
-    } else {
-      rotate_columns(f.r, e.direction, e.axis < 0 ? T(e.angle_rad) : T(q[e.axis] * e.sign));
-    }
+void carry(const ChainElement& e, const Eigen::Matrix<T, kAxisCount, 1>& q, bool inverse,
+           Vec3<T>& point, Vec3<T>& direction) {
+  const T sign(inverse ? -1.0 : 1.0);
+  if (e.kind == ChainElement::Kind::kTranslate) {
+    if (e.axis < 0) point += e.offset.cast<T>() * sign;
+    else point[e.direction] += q[e.axis] * (e.sign * sign);
+    return;
   }
-  return f;
+  const T angle = (e.axis < 0 ? T(e.angle_rad) : T(q[e.axis] * e.sign)) * sign;
+  T s, c;
+  sin_cos(angle, s, c);
+  turn(point, e.direction, c, s);
+  turn(direction, e.direction, c, s);
 }
 
+/// P_w = T_bw^-1 T_bT (0, 0, -L), axis = R_bw^T R_bT e_z: the tool-frame point and axis go
+/// through the tool chain backwards (into the base frame), then through the workpiece chain's
+/// inverses (into the workpiece frame). Vectors only, no matrices: two rotations per rotary
+/// axis and an addition per linear axis.
 template <typename T>
 void forward_t(const Machine& m, const Eigen::Matrix<T, kAxisCount, 1>& q, Vec3<T>& tip, Vec3<T>& axis) {
-  const ChainPose<T> w = evaluate(m.workpiece_chain, q);
-  const ChainPose<T> tool = evaluate(m.tool_chain, q);
-  const Vec3<T> spindle = tool.r.col(2);
-  const Vec3<T> tip_base = tool.t - spindle * T(m.tool_length_mm);
-  tip.noalias() = w.r.transpose() * (tip_base - w.t);
-  axis.noalias() = w.r.transpose() * spindle;
+  tip = Vec3<T>(T(0), T(0), T(-m.tool_length_mm));
+  axis = Vec3<T>(T(0), T(0), T(1));
+  for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) carry(*it, q, false, tip, axis);
+  for (const ChainElement& e : m.workpiece_chain) carry(e, q, true, tip, axis);
 }
 
 /// Rotation about unit axis u by angle.
@@ -82,15 +78,19 @@ Eigen::Matrix3d rotation(const Eigen::Vector3d& u, double angle) {
 struct Turn {
   double angle = 0, c = 1, s = 0;
   static Turn of(double angle) { return {angle, std::cos(angle), std::sin(angle)}; }
+  /// The angle of (x, y), which need not be unit.
+  static Turn at(double x, double y) {
+    const double r = std::sqrt(x * x + y * y);
+    return r == 0 ? Turn{} : Turn{std::atan2(y, x), x / r, y / r};
+  }
+  Turn operator-() const { return {-angle, c, -s}; }
+  Turn operator-(const Turn& b) const { return {angle - b.angle, c * b.c + s * b.s, s * b.c - c * b.s}; }
 };
 
 /// The turn about unit axis u that takes a into b (both projected on the plane across u).
 Turn turn_angle(const Eigen::Vector3d& u, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const Eigen::Vector3d pa = a - u * u.dot(a), pb = b - u * u.dot(b);
-  const double y = u.dot(pa.cross(pb)), x = pa.dot(pb);
-  const double r = std::sqrt(x * x + y * y);  // not hypot: 4x slower, and x, y are small
-  if (r == 0) return {};
-  return {std::atan2(y, x), x / r, y / r};
+  return Turn::at(pa.dot(pb), u.dot(pa.cross(pb)));
 }
 
 }  // namespace
@@ -133,6 +133,15 @@ RotaryProduct rotary_product(const Machine& m) {
   r.s2 = sign[1];
   r.j1 = joint[0];
   r.j2 = joint[1];
+  const double k = r.u1.dot(r.u2);
+  const double n = std::sqrt(std::max(0.0, 1 - k * k));
+  if (n > 1e-12) {  // parallel rotary axes cannot orient a tool: the reader's tests catch it
+    r.e1a = (r.u2 - k * r.u1) / n;
+    r.e1b = r.u1.cross(r.u2) / n;
+    r.e2a = (r.u1 - k * r.u2) / n;
+    r.e2b = -r.e1b;
+    r.v_angle = std::atan2(r.v.dot(r.e2b), r.v.dot(r.e2a));
+  }
   return r;
 }
 
@@ -216,19 +225,20 @@ Expected<InverseSolution> inverse(const Machine& m,
     const double den = k * k - 1;
     const double alpha = (k * u2.dot(v) - u1.dot(p)) / den;
     const double beta = (k * u1.dot(p) - u2.dot(v)) / den;
-    const Eigen::Vector3d n = u1.cross(u2);
-    const double g2 = (1.0 - alpha * alpha - beta * beta - 2 * alpha * beta * k) / n.squaredNorm();
+    const double g2 = (1.0 - alpha * alpha - beta * beta - 2 * alpha * beta * k) / (1 - k * k);
     if (g2 < -1e-12) {
       return Error{fmt::format("tool axis ({:.6f}, {:.6f}, {:.6f}) is out of reach of the rotary axes "
                                "{} and {}", target.axis.x(), target.axis.y(), target.axis.z(),
                                kAxisLetters[rm.j1], kAxisLetters[rm.j2])};
     }
     const double g = std::sqrt(std::max(0.0, g2));
-    for (double sign : {1.0, -1.0}) {
-      const Eigen::Vector3d c = alpha * u1 + beta * u2 + sign * g * n;
-      candidates[count++] = {turn_angle(u1, c, p), turn_angle(u2, v, c)};
-      if (g == 0) break;
-    }
+    // c = alpha u1 + beta u2 +- g n: in the planes' bases c is at (beta, +-g) about u1 and at
+    // (alpha, -+g) about u2, so three arctangents give both solutions.
+    const Turn p_angle = Turn::at(p.dot(rm.e1a), p.dot(rm.e1b));
+    const Turn c1 = Turn::at(beta, g), c2 = Turn::at(alpha, g);
+    const Turn v_angle = Turn::of(rm.v_angle);
+    candidates[count++] = {p_angle - c1, -c2 - v_angle};
+    if (g > 0) candidates[count++] = {p_angle - (-c1), c2 - v_angle};
   }
   std::optional<double> best_cost;
   const Candidate* chosen = nullptr;
@@ -260,32 +270,33 @@ Expected<InverseSolution> inverse(const Machine& m,
                                                       kAxisLetters[rm.j1], degrees(rejected[rm.j1]),
                                                       kAxisLetters[rm.j2], degrees(rejected[rm.j2]))))};
   }
-  // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin. The
-  // joints' cosines and sines come from the orientation solution (q = s f + 2 pi k).
-  Eigen::Vector3d w0 = Eigen::Vector3d::Zero(), t0 = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d wc = Eigen::Matrix3d::Zero(), tc = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d wr = Eigen::Matrix3d::Identity(), tr = Eigen::Matrix3d::Identity();
-  auto pass = [&](const std::vector<ChainElement>& chain, Eigen::Vector3d& t, Eigen::Matrix3d& c, Eigen::Matrix3d& r) {
-    for (const ChainElement& e : chain) {
-      if (e.kind == ChainElement::Kind::kRotate) {
-        if (e.axis < 0) {
-          rotate_columns<double>(r, e.direction, e.angle_rad);
-        } else {
-          const bool first = e.axis == rm.j1;
-          const Turn& f = first ? chosen->f1 : chosen->f2;
-          rotate_columns<double>(r, e.direction, f.c, e.sign * (first ? rm.s1 : rm.s2) * f.s);
-        }
-      } else if (e.axis < 0) {
-        t += r * e.offset;
-      } else {
-        c.col(e.axis) += r.col(e.direction) * e.sign;
-      }
+  // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin. Carry
+  // the tip point at q_lin = 0 and each linear axis' unit step through the chains as forward()
+  // does, with the joints' cosines and sines from the orientation solution (q = s f + 2 pi k).
+  Eigen::Vector3d a(0, 0, -m.tool_length_mm);
+  std::array<Eigen::Vector3d, 3> step{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  auto pass = [&](const ChainElement& e, double sign) {
+    if (e.kind == ChainElement::Kind::kTranslate) {
+      if (e.axis < 0) a += e.offset * sign;
+      else step[e.axis][e.direction] += e.sign * sign;
+      return;
     }
+    double c, sn;
+    if (e.axis < 0) {
+      sin_cos(e.angle_rad * sign, sn, c);
+    } else {
+      const bool first = e.axis == rm.j1;
+      const Turn& f = first ? chosen->f1 : chosen->f2;
+      c = f.c;
+      sn = f.s * e.sign * (first ? rm.s1 : rm.s2) * sign;
+    }
+    turn<double>(a, e.direction, c, sn);
+    for (Eigen::Vector3d& unit_step : step) turn<double>(unit_step, e.direction, c, sn);
   };
-  pass(m.workpiece_chain, w0, wc, wr);
-  pass(m.tool_chain, t0, tc, tr);
-  const Eigen::Vector3d a = wr.transpose() * (t0 - tr.col(2) * m.tool_length_mm - w0);
-  const Eigen::Matrix3d mm = wr.transpose() * (tc - wc);
+  for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) pass(*it, 1.0);
+  for (const ChainElement& e : m.workpiece_chain) pass(e, -1.0);
+  Eigen::Matrix3d mm;
+  mm << step[0], step[1], step[2];
   best.q.head<3>() = mm.inverse() * (target.tip - a);
   if (options.check_limits) {
     if (const auto why = m.limit_violation(best.q)) {

@@ -64,6 +64,10 @@ struct RotaryProduct {
   Eigen::Vector3d v = Eigen::Vector3d::UnitZ();
   double s1 = 1, s2 = 1;
   int j1 = -1, j2 = -1;
+  /// Bases of the planes across u1 and u2 (e1a x e1b = u1, e2a x e2b = u2) in which the two
+  /// solutions of the product are mirror images, and the angle of v about u2 in its basis.
+  Eigen::Vector3d e1a, e1b, e2a, e2b;
+  double v_angle = 0;
 };
 
 struct Machine {
