@@ -154,8 +154,8 @@ TEST(SPath, GeometryAsDesigned) {
   const Eigen::Vector3d tangent_mid(180, 30 * 2 * std::numbers::pi * std::cos(std::numbers::pi), 0);
   const Eigen::Vector3d across_mid = Eigen::Vector3d(-tangent_mid.y(), tangent_mid.x(), 0).normalized();
   EXPECT_NEAR(s.at(0.5).axis.dot(across_mid), 0, 1e-12);
-  EXPECT_GT(s.at(0.0).axis.head<2>().norm(), 0.3);  // about 31 deg from vertical
-  EXPECT_GT(s.at(1.0).axis.head<2>().norm(), 0.3);  // about 20 deg
+  EXPECT_GT(s.at(0.0).axis.head<2>().norm(), 0.3);  // 37 deg from vertical
+  EXPECT_GT(s.at(1.0).axis.head<2>().norm(), 0.3);  // 21 deg
   EXPECT_LT(s.at(0.0).axis.head<2>().dot(s.at(1.0).axis.head<2>()), 0);  // opposite sides
 }
 
@@ -186,7 +186,7 @@ TEST(Butterfly, RotaryAxesFollowThePapersLaw) {
     ASSERT_NEAR(units::rad_to_deg(s->q[kin::kA]), 20 * std::sin(2 * std::numbers::pi * p.u), 1e-9);
     ASSERT_NEAR(units::rad_to_deg(s->q[kin::kB]), 20 * std::cos(2 * std::numbers::pi * p.u), 1e-9);
   }
-  // About 70 mm across, tilted 10 deg: z = y tan 10 deg.
+  // 58 mm across, tilted 10 deg: z = y tan 10 deg.
   double lo = 1e9, hi = -1e9;
   for (const auto& p : points) {
     lo = std::min(lo, p.pose.tip.x());

@@ -34,7 +34,7 @@ struct TestPiece {
 TestPiece s_path();
 
 /// B-path: the butterfly curve x = 10 sin t (e^cos t - 2 cos 4t), y = 10 cos t (...),
-/// t = 2 pi u (about 70 mm across, curvature changing strongly), tilted 10 deg about x out of
+/// t = 2 pi u (58 mm by 49 mm, curvature changing strongly), tilted 10 deg about x out of
 /// the XY plane; the tool axis is that of the ab-table chain at A = 20 deg sin(2 pi u),
 /// B = 20 deg cos(2 pi u) (PAPER.md: w T = 2 pi over the whole path).
 TestPiece butterfly();
