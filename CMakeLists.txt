@@ -28,6 +28,7 @@ add_subdirectory(core)
 add_subdirectory(parser)
 add_subdirectory(kinematics)
 add_subdirectory(testpiece)
+add_subdirectory(predictor)
 add_subdirectory(emitter)
 add_subdirectory(programs)
 

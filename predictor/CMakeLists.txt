@@ -1,0 +1,4 @@
+ndcomp_module(predictor
+  SOURCES src/scurve.cpp
+  PUBLIC_DEPS ndcomp::kinematics ndcomp::parser
+  PRIVATE_DEPS fmt::fmt)

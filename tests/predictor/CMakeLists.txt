@@ -1,0 +1,1 @@
+ndcomp_test(predictor_test SOURCES scurve_test.cpp LIBS ndcomp::predictor fmt::fmt)
