@@ -6,8 +6,27 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "ndcomp/emitter/diff.hpp"
+#include "ndcomp/kinematics/kinematics.hpp"
 
 namespace ndcomp::cli {
+namespace {
+
+/// Tool pose at a move's end: machine axes = work coordinates + the frame's origin; under
+/// RTCP (G43.4) the programmed X Y Z is the tool tip itself.
+emit::ToolPoint tool_point(const kin::Machine& machine, const nc::Toolpath& tp, const nc::Move& m) {
+  const nc::Frame& f = tp.frames[m.frame];
+  kin::JointVector q;
+  for (int i = 0; i < kin::kAxisCount; ++i) q[i] = m.end[i] + f.origin[i];
+  const kin::ToolPose pose = kin::forward(machine, q);
+  emit::ToolPoint p;
+  for (int i = 0; i < 3; ++i) {
+    p.tip[i] = m.tool_length == nc::ToolLength::kRtcp ? q[i] : pose.tip[i];
+    p.axis[i] = pose.axis[i];
+  }
+  return p;
+}
+
+}  // namespace
 
 Runner add_diff_command(CLI::App& app) {
   struct Options {
@@ -15,6 +34,7 @@ Runner add_diff_command(CLI::App& app) {
     bool csv = false;
     bool json = false;
     bool exit_code = false;
+    std::string machine;
     ReadOptions read;
   };
   auto o = std::make_shared<Options>();
@@ -25,12 +45,24 @@ Runner add_diff_command(CLI::App& app) {
   auto* csv = cmd->add_flag("--csv", o->csv, "One CSV row per changed move");
   cmd->add_flag("--json", o->json, "JSON: summary, per-axis statistics, changed blocks")->excludes(csv);
   cmd->add_flag("--exit-code", o->exit_code, "Exit 1 when the programs differ (like cmp)");
+  cmd->add_option("--machine,-m", o->machine,
+                  "Also compare tool tip and tool axis through this machine's kinematics "
+                  "(a machine file or a shipped machine's name)");
   o->read.add_to(*cmd);
   return [o]() {
     auto a = load_program(o->a, o->read);
     auto b = load_program(o->b, o->read);
     if (!a || !b) return kExitBadInput;
-    const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath);
+    emit::ToolPoseOf tool_pose;
+    std::optional<kin::Machine> machine;
+    if (!o->machine.empty()) {
+      machine = load_machine_or_report(o->machine);
+      if (!machine) return kExitBadInput;
+      tool_pose = [&machine](const nc::Toolpath& tp, const nc::Move& m) {
+        return tool_point(*machine, tp, m);
+      };
+    }
+    const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath, tool_pose);
     if (o->json) {
       std::cout << emit::diff_json(a->program, b->program, d).dump(2) << '\n';
     } else if (o->csv) {

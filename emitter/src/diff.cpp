@@ -76,13 +76,16 @@ std::string line_of(const Program& p, const std::optional<std::uint32_t>& block)
 
 }  // namespace
 
-DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const Toolpath& tb) {
+DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const Toolpath& tb,
+                const ToolPoseOf& tool_pose) {
   DiffResult r;
   r.a_blocks = a.blocks.size();
   r.b_blocks = b.blocks.size();
   r.axes_used = ta.axes_used | tb.axes_used;
   const MovesByBlock ma(a, ta), mb(b, tb);
   std::array<double, kAxisCount> sum_sq{};
+  double tip_sq = 0, axis_sq = 0;
+  r.has_tool = static_cast<bool>(tool_pose);
 
   auto pair_blocks = [&](std::uint32_t ia, std::uint32_t ib) {
     BlockDiff d;
@@ -93,8 +96,29 @@ DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const To
     d.unpaired_moves = std::max(na, nb) - n;
     bool moved = false;
     for (std::uint32_t k = 0; k < n; ++k) {
-      const auto& ea = ta.moves[ma.moves[ma.first[ia] + k]].end;
-      const auto& eb = tb.moves[mb.moves[mb.first[ib] + k]].end;
+      const nc::Move& move_a = ta.moves[ma.moves[ma.first[ia] + k]];
+      const nc::Move& move_b = tb.moves[mb.moves[mb.first[ib] + k]];
+      const auto& ea = move_a.end;
+      const auto& eb = move_b.end;
+      if (tool_pose) {
+        const ToolPoint pa = tool_pose(ta, move_a), pb = tool_pose(tb, move_b);
+        double dt = 0, dot = 0, cross = 0;
+        for (int x = 0; x < 3; ++x) {
+          dt += (pb.tip[x] - pa.tip[x]) * (pb.tip[x] - pa.tip[x]);
+          dot += pa.axis[x] * pb.axis[x];
+        }
+        for (int x = 0; x < 3; ++x) {
+          const double c = pa.axis[(x + 1) % 3] * pb.axis[(x + 2) % 3] - pa.axis[(x + 2) % 3] * pb.axis[(x + 1) % 3];
+          cross += c * c;
+        }
+        const double tip = std::sqrt(dt), angle = std::atan2(std::sqrt(cross), dot);
+        moved |= tip > kSameTol || angle > kSameTol;
+        tip_sq += tip * tip;
+        axis_sq += angle * angle;
+        r.tip.max_abs = std::max(r.tip.max_abs, tip);
+        r.tool_axis.max_abs = std::max(r.tool_axis.max_abs, angle);
+        d.tool_changes.emplace_back(tip, angle);
+      }
       AxisVector delta{};
       for (int x = 0; x < kAxisCount; ++x) {
         delta[x] = eb[x] - ea[x];
@@ -110,7 +134,10 @@ DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const To
       ++r.same;
       return;
     }
-    if (!moved) d.deltas.clear();
+    if (!moved) {
+      d.deltas.clear();
+      d.tool_changes.clear();
+    }
     d.status = BlockStatus::kChanged;
     ++r.changed;
     r.blocks.push_back(std::move(d));
@@ -137,9 +164,10 @@ DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const To
       r.blocks.push_back(std::move(d));
     }
   }
-  for (int x = 0; x < kAxisCount; ++x) {
-    r.axes[x].rms = r.paired_moves ? std::sqrt(sum_sq[x] / static_cast<double>(r.paired_moves)) : 0.0;
-  }
+  const double paired = static_cast<double>(std::max<std::size_t>(r.paired_moves, 1));
+  for (int x = 0; x < kAxisCount; ++x) r.axes[x].rms = std::sqrt(sum_sq[x] / paired);
+  r.tip.rms = std::sqrt(tip_sq / paired);
+  r.tool_axis.rms = std::sqrt(axis_sq / paired);
   return r;
 }
 
@@ -155,11 +183,17 @@ std::string diff_table(const Program& a, const Program& b, const DiffResult& d) 
     append_format(out, "{:<4} {:>12.6f} {:>12.6f} {}\n", nc::kAxisLetters[x], file_value(x, d.axes[x].max_abs),
         file_value(x, d.axes[x].rms), unit);
   }
+  if (d.has_tool) {
+    append_format(out, "{:<4} {:>12.6f} {:>12.6f} mm\n", "tip", d.tip.max_abs, d.tip.rms);
+    append_format(out, "{:<4} {:>12.6f} {:>12.6f} deg\n", "axis", units::rad_to_deg(d.tool_axis.max_abs),
+                  units::rad_to_deg(d.tool_axis.rms));
+  }
   if (d.blocks.empty()) return out;
   append_format(out, "{:>8} {:>8} {:<8}", "a_line", "b_line", "status");
   for (int x = 0; x < kAxisCount; ++x) {
     if (d.axes_used & (1u << x)) append_format(out, " {:>11}", fmt::format("d{}", nc::kAxisLetters[x]));
   }
+  if (d.has_tool) append_format(out, " {:>11} {:>11}", "dtip", "daxis_deg");
   out += '\n';
   for (const BlockDiff& bd : d.blocks) {
     append_format(out, "{:>8} {:>8} {:<8}", line_of(a, bd.a_block), line_of(b, bd.b_block), status_name(bd.status));
@@ -174,6 +208,11 @@ std::string diff_table(const Program& a, const Program& b, const DiffResult& d) 
       for (int x = 0; x < kAxisCount; ++x) {
         if (d.axes_used & (1u << x)) append_format(out, " {:>11.6f}", file_value(x, worst[x]));
       }
+      if (d.has_tool && !bd.tool_changes.empty()) {
+        double tip = 0, angle = 0;
+        for (const auto& [t, g] : bd.tool_changes) tip = std::max(tip, t), angle = std::max(angle, g);
+        append_format(out, " {:>11.6f} {:>11.6f}", tip, units::rad_to_deg(angle));
+      }
     }
     if (bd.status == BlockStatus::kInserted) append_format(out, "  {}", b.text(b.blocks[*bd.b_block]));
     if (bd.status == BlockStatus::kRemoved) append_format(out, "  {}", a.text(a.blocks[*bd.a_block]));
@@ -183,12 +222,13 @@ std::string diff_table(const Program& a, const Program& b, const DiffResult& d) 
 }
 
 std::string diff_csv(const Program& a, const Program& b, const DiffResult& d) {
-  std::string out = "a_line,b_line,status,execution,dX,dY,dZ,dA,dB,dC\n";
+  std::string out = d.has_tool ? "a_line,b_line,status,execution,dX,dY,dZ,dA,dB,dC,dtip,daxis_deg\n"
+                               : "a_line,b_line,status,execution,dX,dY,dZ,dA,dB,dC\n";
   for (const BlockDiff& bd : d.blocks) {
     const std::string head = fmt::format("{},{},{}", line_of(a, bd.a_block), line_of(b, bd.b_block),
                                          status_name(bd.status));
     if (bd.deltas.empty()) {
-      out += head + ",,,,,,,\n";
+      out += head + (d.has_tool ? ",,,,,,,,,\n" : ",,,,,,,\n");
       continue;
     }
     for (std::size_t k = 0; k < bd.deltas.size(); ++k) {
@@ -196,6 +236,10 @@ std::string diff_csv(const Program& a, const Program& b, const DiffResult& d) {
       for (int x = 0; x < kAxisCount; ++x) {
         out += ',';
         if (d.axes_used & (1u << x)) out += fmt::format("{:.6f}", file_value(x, bd.deltas[k][x]));
+      }
+      if (d.has_tool) {
+        out += fmt::format(",{:.6f},{:.6f}", bd.tool_changes[k].first,
+                           units::rad_to_deg(bd.tool_changes[k].second));
       }
       out += '\n';
     }
@@ -218,6 +262,12 @@ nlohmann::json diff_json(const Program& a, const Program& b, const DiffResult& d
                                                  {"unit", nc::is_rotary(x) ? "deg" : "mm"}};
   }
   j["axes"] = axes;
+  if (d.has_tool) {
+    j["tool"] = {{"tip_max_abs_mm", d.tip.max_abs},
+                 {"tip_rms_mm", d.tip.rms},
+                 {"axis_max_deg", units::rad_to_deg(d.tool_axis.max_abs)},
+                 {"axis_rms_deg", units::rad_to_deg(d.tool_axis.rms)}};
+  }
   nlohmann::json blocks = nlohmann::json::array();
   for (const BlockDiff& bd : d.blocks) {
     nlohmann::json e;
@@ -233,6 +283,13 @@ nlohmann::json diff_json(const Program& a, const Program& b, const DiffResult& d
       deltas.push_back(row);
     }
     e["deltas"] = deltas;
+    if (d.has_tool) {
+      nlohmann::json tool = nlohmann::json::array();
+      for (const auto& [tip, angle] : bd.tool_changes) {
+        tool.push_back({{"tip_mm", tip}, {"axis_deg", units::rad_to_deg(angle)}});
+      }
+      e["tool"] = tool;
+    }
     e["unpaired_moves"] = bd.unpaired_moves;
     blocks.push_back(e);
   }

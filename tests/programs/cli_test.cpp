@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "ndcomp/core/files.hpp"
 #include "test_support.hpp"
@@ -135,6 +136,30 @@ TEST_F(Cli, DiffReportsChangesAndExitCode) {
   EXPECT_NE(r.out.find("\"changed\": 1"), std::string::npos);
   r = ndcomp(fmt::format("diff '{}' '{}' --csv", path("a.nc"), path("b.nc")));
   EXPECT_NE(r.out.find("2,2,changed,1,0.010000,0.000000,,,,"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, DiffWithAMachineComparesTheToolTip) {
+  // Move X of one block of the S-path by 0.01 mm: on the ab-table X translates the tool, so
+  // the tip moves 0.01 mm and the tool axis not at all.
+  std::string text = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc");
+  const std::string line = "G01 X-77.9409513 ";
+  const auto at = text.find(line);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, line.size(), "G01 X-77.9309513 ");
+  write("b.nc", text);
+  const RunResult r = ndcomp(fmt::format("diff examples/s-path.nc '{}' --machine ab-table", path("b.nc")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("same 409, changed 1, inserted 0, removed 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tip      0.010000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("axis     0.000000     0.000000 deg"), std::string::npos) << r.out;
+  const RunResult j = ndcomp(fmt::format("diff examples/s-path.nc '{}' --machine ab-table --json", path("b.nc")));
+  const auto json = nlohmann::json::parse(j.out);
+  EXPECT_NEAR(json["tool"]["tip_max_abs_mm"].get<double>(), 0.01, 1e-12);
+  EXPECT_NEAR(json["tool"]["axis_max_deg"].get<double>(), 0.0, 1e-12);
+  EXPECT_EQ(json["blocks"][0]["b_line"], 8);
+  const RunResult c = ndcomp(fmt::format("diff examples/s-path.nc '{}' --machine ab-table --csv", path("b.nc")));
+  EXPECT_NE(c.out.find(",dtip,daxis_deg\n"), std::string::npos);
+  EXPECT_NE(c.out.find(",0.010000,0.000000\n"), std::string::npos) << c.out;
 }
 
 }  // namespace

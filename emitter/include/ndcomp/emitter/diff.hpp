@@ -1,6 +1,8 @@
 #pragma once
 /// `ndcomp diff`: aligns two programs block by block and compares their resolved moves.
 
+#include <array>
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -21,6 +23,9 @@ struct BlockDiff {
   /// b - a of the end point of each paired move of the block [mm, rad]; empty for inserted or
   /// removed blocks, and for blocks whose text differs in no move.
   std::vector<nc::AxisVector> deltas;
+  /// With a tool-pose function: per paired move, the tool tip's displacement [mm] and the
+  /// tool axis' change [rad] (same order as deltas).
+  std::vector<std::pair<double, double>> tool_changes;
   /// Moves of the block present in one program only (a block executed a different number of
   /// times, or inserted/removed).
   std::size_t unpaired_moves = 0;
@@ -38,15 +43,27 @@ struct DiffResult {
   std::array<AxisStats, nc::kAxisCount> axes{};
   std::uint8_t axes_used = 0;  ///< union of both programs' axes
   std::vector<BlockDiff> blocks;  ///< every block that is not kSame, in program order
+  bool has_tool = false;          ///< tool-tip figures computed (a tool-pose function given)
+  AxisStats tip{};                ///< tool tip displacement over paired moves [mm]
+  AxisStats tool_axis{};          ///< tool axis change [rad]
   [[nodiscard]] bool differs() const { return changed + inserted + removed > 0; }
 };
 
 /// Aligns the blocks of a and b (longest common subsequence of block texts with the values of
 /// coordinate and feed words blanked) and compares the end points of the moves of each pair.
+/// Tool tip (x y z [mm]) and tool axis (i j k) of a move's end point in the workpiece frame,
+/// from a machine's kinematics; given by the caller so the emitter needs no kinematics.
+struct ToolPoint {
+  std::array<double, 3> tip{};
+  std::array<double, 3> axis{};
+};
+using ToolPoseOf = std::function<ToolPoint(const nc::Toolpath&, const nc::Move&)>;
+
 DiffResult diff(const nc::Program& a,
                 const nc::Toolpath& ta,
                 const nc::Program& b,
-                const nc::Toolpath& tb);
+                const nc::Toolpath& tb,
+                const ToolPoseOf& tool_pose = {});
 
 std::string diff_table(const nc::Program& a, const nc::Program& b, const DiffResult& d);
 std::string diff_csv(const nc::Program& a, const nc::Program& b, const DiffResult& d);
