@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time on a
-# seed corpus made from ../shared/corpus and examples/ (copied to a scratch folder, not kept).
+# seed corpus made from ../shared/corpus, examples/, machines/ and tests/data (copied to a
+# scratch folder, not kept). Findings go to fuzz/findings/.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,9 +10,17 @@ scripts/bootstrap.sh build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DNDCOMP_BUILD_F
   -DBUILD_TESTING=OFF -DNDCOMP_WARNINGS_AS_ERRORS=OFF
 seeds=$(mktemp -d)
 trap 'rm -rf "$seeds"' EXIT
-find examples tests/data ../shared/corpus -type f \( -name '*.nc' -o -name '*.ngc' -o -name '*.gcode' \) \
-  -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/$(echo "$f" | md5sum | cut -c1-16)"; done
-mkdir -p fuzz/findings
-build-fuzz/fuzz/parser_fuzzer -max_total_time="$seconds" -max_len=65536 -timeout=10 \
-  -rss_limit_mb=2048 -artifact_prefix=fuzz/findings/ -print_final_stats=1 "$seeds" 2>&1 |
-  grep -E "INITED|DONE|Done [0-9]|ERROR|SUMMARY|stat::|Test unit written"
+mkdir -p "$seeds/nc" "$seeds/toml" fuzz/findings
+find examples tests/data/bad ../shared/corpus -type f \( -name '*.nc' -o -name '*.ngc' -o -name '*.gcode' \) \
+  -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/nc/$(echo "$f" | md5sum | cut -c1-16)"; done
+find machines tests/data/bad_machines -name '*.toml' | while read -r f; do
+  cp "$f" "$seeds/toml/$(echo "$f" | md5sum | cut -c1-16)"; done
+run() {
+  local target=$1 dir=$2
+  echo "== $target (${seconds} s)"
+  "build-fuzz/fuzz/$target" -max_total_time="$seconds" -max_len=65536 -timeout=10 \
+    -rss_limit_mb=2048 -artifact_prefix="fuzz/findings/$target-" -print_final_stats=1 "$dir" 2>&1 |
+    grep -E "INITED|DONE|Done [0-9]|ERROR|SUMMARY|stat::number_of_executed_units|Test unit written"
+}
+run parser_fuzzer "$seeds/nc"
+run machine_fuzzer "$seeds/toml"

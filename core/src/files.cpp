@@ -85,6 +85,19 @@ Expected<bool> write_file_atomically(const std::string& path,
   if (fs::is_directory(path, ec)) {
     return Error{fmt::format("{}: error: is a directory, not a file", path)};
   }
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec)) {
+    // A device or pipe (/dev/null, /dev/full, a FIFO): write into it; renaming a temporary
+    // file over it would replace the device node.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
+    if (fd < 0) return Error{fmt::format("{}: error: cannot open output: {}", path, errno_text())};
+    const bool ok = write_all(fd, content);
+    const std::string reason = ok ? "" : errno_text();
+    const bool closed = ::close(fd) == 0;
+    if (!ok || !closed) {
+      return Error{fmt::format("{}: error: cannot write output: {}", path, ok ? errno_text() : reason)};
+    }
+    return true;
+  }
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::string name = ".";

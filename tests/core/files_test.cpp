@@ -49,6 +49,17 @@ TEST_F(FilesTest, MissingDirectoryIsAClearErrorAndLeavesNothing) {
   EXPECT_EQ(entries(), 0u);
 }
 
+TEST_F(FilesTest, FullDeviceIsAClearErrorAndStaysADevice) {
+  // /dev/full fails every write with ENOSPC. The device must not be replaced by a file (as
+  // root, a rename over it would succeed).
+  auto r = write_file_atomically("/dev/full", "G0 X1\n");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error(), "/dev/full: error: cannot write output: No space left on device");
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));
+  EXPECT_TRUE(write_file_atomically("/dev/null", "x"));
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+}
+
 TEST_F(FilesTest, ReadErrorsNameThePath) {
   auto r = read_file((dir_ / "missing.nc").string());
   ASSERT_FALSE(r);

@@ -101,6 +101,33 @@ TEST_F(Cli, BadProgramExitsOneWithLocatedErrorsAndNoOutput) {
   EXPECT_TRUE(r.out.empty());
 }
 
+TEST_F(Cli, FullDiskIsAClearError) {
+  RunResult r = ndcomp(fmt::format("check {} --emit /dev/full", kExample));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/dev/full: error: cannot write output: No space left on device\n");
+  r = ndcomp("testpiece s-path -o /dev/full");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/dev/full: error: cannot write output: No space left on device\n");
+}
+
+TEST_F(Cli, MissingOutputDirectoryLeavesNothing) {
+  const RunResult r = ndcomp(fmt::format("testpiece butterfly -o '{}'", path("no/such/dir/b.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("cannot create output: No such file or directory"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("no")));
+}
+
+TEST_F(Cli, OutputsAreDeterministic) {
+  // Same input, same output, byte for byte, run after run.
+  for (const char* cmd : {"testpiece s-path -o -", "testpiece butterfly --rtcp -o -",
+                          "check examples/s-path.nc --moves", "check examples/five_axis_demo.nc"}) {
+    const RunResult a = ndcomp(cmd), b = ndcomp(cmd);
+    ASSERT_EQ(a.code, 0) << cmd << ": " << a.err;
+    EXPECT_EQ(a.out, b.out) << cmd;
+    EXPECT_GT(a.out.size(), 100u) << cmd;
+  }
+}
+
 TEST_F(Cli, StdinWorks) {
   const RunResult r = ndcomp("check - --moves < examples/five_axis_demo.nc");
   EXPECT_EQ(r.code, 0) << r.err;

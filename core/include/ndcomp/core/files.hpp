@@ -21,7 +21,8 @@ struct WriteOptions {
 
 /// Writes `content` to `path` through a temporary file in the same directory, flushed and then
 /// renamed over the target, so the target is either untouched or complete; the temporary file
-/// is removed on every failure. "-" writes standard output.
+/// is removed on every failure. "-" writes standard output; an existing device or pipe
+/// (/dev/null, a FIFO) is written directly.
 Expected<bool> write_file_atomically(const std::string& path,
                                      std::string_view content,
                                      const WriteOptions& options = {});
