@@ -9,6 +9,12 @@ if(NDCOMP_SANITIZE)
                          -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(ndcomp_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
+if(NDCOMP_BUILD_FUZZERS)
+  # Coverage instrumentation in every library, or libFuzzer is blind to the code it tests.
+  target_compile_options(ndcomp_sanitizers INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-omit-frame-pointer)
+  target_link_options(ndcomp_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
 
 # One call per module library: alias, include directory, warnings.
 function(ndcomp_module name)

@@ -18,8 +18,8 @@ constexpr double kTwoPi = 2 * std::numbers::pi;
 template <typename T>
 using Vec3 = Eigen::Matrix<T, 3, 1>;
 
-/// Sine and cosine in one call (glibc's sincos; GCC does not always merge sin and cos itself).
-inline void sin_cos(double angle, double& s, double& c) { __builtin_sincos(angle, &s, &c); }
+/// Sine and cosine in one call (glibc's GNU sincos; GCC does not always merge sin and cos).
+inline void sin_cos(double angle, double& s, double& c) { ::sincos(angle, &s, &c); }
 template <typename T>
 void sin_cos(const T& angle, T& s, T& c) {
   using std::cos;
@@ -151,6 +151,7 @@ namespace {
 std::optional<double> nearest_turn(double theta, double previous, const AxisLimits& l, bool check) {
   // Whole turns by truncation of +-0.5 (std::round is a library call on baseline x86-64).
   const double turns = (previous - theta) * (1.0 / kTwoPi);
+  if (!(std::fabs(turns) < 1e15)) return std::nullopt;  // NaN or beyond any machine's travel
   const auto k = static_cast<double>(static_cast<long long>(turns + (turns >= 0 ? 0.5 : -0.5)));
   const double near = theta + k * kTwoPi;
   if (l.continuous || !check) return near;
@@ -194,6 +195,9 @@ Expected<InverseSolution> inverse(const Machine& m,
                                   const ToolPose& target,
                                   const JointVector& previous,
                                   const InverseOptions& options) {
+  if (!target.tip.allFinite() || !target.axis.allFinite() || !previous.allFinite()) {
+    return Error{"tool pose or previous pose has a non-finite coordinate"};
+  }
   const double norm = target.axis.norm();
   if (!(std::fabs(norm - 1.0) < 1e-6)) {
     return Error{fmt::format("tool axis ({:.6f}, {:.6f}, {:.6f}) is not a unit vector (length {:.6f})",

@@ -13,6 +13,10 @@
 namespace ndcomp::kin {
 namespace {
 
+/// Bound on every number of a machine file: a length of 1000 km, an angle of 10^9 deg; larger
+/// values are typing errors and would only overflow later.
+constexpr double kLargest = 1e9;
+
 SourceLocation where(const toml::node& n) {
   return {static_cast<std::uint32_t>(n.source().begin.line),
           static_cast<std::uint32_t>(n.source().begin.column)};
@@ -95,6 +99,11 @@ class Reader {
                                    describe(*n)));
       return std::nullopt;
     }
+    if (std::fabs(*v) > kLargest) {
+      error(where(*n), fmt::format("{}{}: {} {} is beyond any machine (at most {:g})", prefix, key,
+                                   *v, unit, kLargest));
+      return std::nullopt;
+    }
     if ((check == Check::kPositive && *v <= 0) || (check == Check::kNonNegative && *v < 0)) {
       error(where(*n), fmt::format("{}{}: must be {} [{}], got {}", prefix, key,
                                    check == Check::kPositive ? "positive" : "zero or positive",
@@ -157,10 +166,10 @@ class Reader {
         bool ok = a.size() == 3;
         for (std::size_t k = 0; ok && k < 3; ++k) {
           const auto v = (a[k].is_integer() || a[k].is_floating_point()) ? a[k].value<double>() : std::nullopt;
-          ok = v && std::isfinite(*v);
+          ok = v && std::isfinite(*v) && std::fabs(*v) <= kLargest;
           if (ok) e.offset[static_cast<Eigen::Index>(k)] = *v;
         }
-        if (!ok) error(where(*tr), fmt::format("{}.translate: a fixed offset is three finite numbers [mm]", prefix));
+        if (!ok) error(where(*tr), fmt::format("{}.translate: a fixed offset is three finite numbers [mm] of at most {:g}", prefix, kLargest));
         if (ax) error(where(*ax), fmt::format("{}.axis: a fixed offset [x, y, z] is not driven; use translate = \"x\" with an axis", prefix));
         out.push_back(e);
         continue;
@@ -334,8 +343,9 @@ class Reader {
                                    "servo_period {} s", s.period_s, s.servo_period_s));
     }
     if (const toml::node* la = t->get("lookahead")) {
-      const auto v = la->value<std::int64_t>();
-      if (!la->is_integer() || !v || *v < 1 || *v > 100000) {
+      // is_integer() first: toml++'s float-to-integer conversion overflows on huge floats.
+      const auto v = la->is_integer() ? la->value<std::int64_t>() : std::nullopt;
+      if (!v || *v < 1 || *v > 100000) {
         error(where(*la), fmt::format("interpolator.lookahead: must be a whole number of blocks "
                                       "from 1 to 100000, got {}", describe(*la)));
       } else {

@@ -19,6 +19,7 @@ namespace {
 using units::kMmPerInch;
 
 constexpr int kLetters = 26;
+constexpr long long kMaxProgramNumber = 99999999;  // O / % numbers: eight digits
 int letter_index(char c) { return c - 'A'; }
 
 // Modal groups of G codes (code10 = G number x 10: G43.4 -> 434).
@@ -160,7 +161,7 @@ class Resolver {
   ResolveResult run() {
     index_programs();
     reserve_huge(tp_.moves, p_.blocks.size());
-    if (!d_.saturated()) execute();
+    if (!d_.has_errors()) execute();  // a broken program structure is not run
     ResolveResult r;
     r.toolpath = std::move(tp_);
     r.diagnostics = d_.items();
@@ -183,6 +184,11 @@ class Resolver {
       if (b.flags & kTrailer) break;
       if (b.flags & kProgramLabel) {
         const Word& w = *p_.begin_words(b);
+        if (!(w.value >= 0 && w.value <= kMaxProgramNumber) || w.value != std::floor(w.value)) {
+          d_.error(p_.location(b, w.offset), fmt::format("program number {} is not a whole number "
+                                                         "from 0 to {}", w.value, kMaxProgramNumber));
+          continue;
+        }
         const int number = static_cast<int>(w.value);
         if (!content && !main_label_) {
           main_label_ = i;
@@ -522,7 +528,7 @@ class Resolver {
     if (w_.has('S')) use('S');
     if (w_.has('T')) {
       use('T');
-      next_tool_ = static_cast<int>(w_['T']);
+      next_tool_ = static_cast<int>(whole('T', 0, 99999, "tool number"));
     }
     bool stops = false;
     if (m_group(MGroup::kToolChange)) {
@@ -550,17 +556,15 @@ class Resolver {
       } else {
         tool_length_ = g->code == 434 ? ToolLength::kRtcp : ToolLength::kLength;
         use('H');
-        length_offset_ = w_.has('H') ? static_cast<int>(w_['H']) : tool_;
+        length_offset_ = w_.has('H') ? static_cast<int>(whole('H', 0, 99999, "length offset")) : tool_;
       }
     }
     if (const auto& g = group(Group::kWorkOffset)) {
       int index = g->code / 10 - 53;  // G54 -> 1
       if (g->code == 541) {
         use('P');
-        if (!w_.has('P') || w_['P'] < 1 || w_['P'] != std::floor(w_['P'])) {
-          throw BlockError{g->offset, "G54.1 needs P1, P2, ... (the additional work offset)"};
-        }
-        index = 6 + static_cast<int>(w_['P']);
+        if (!w_.has('P')) throw BlockError{g->offset, "G54.1 needs P1, P2, ... (the additional work offset)"};
+        index = 6 + static_cast<int>(whole('P', 1, 300, "additional work offset"));
       }
       select_work_offset(index);
     }
@@ -617,8 +621,8 @@ class Resolver {
       if (m->code == 98) {
         use('P'), use('L');
         if (!w_.has('P')) throw BlockError{m->offset, "M98 needs P, the program number"};
-        call_program_ = static_cast<int>(w_['P']);
-        call_count_ = w_.has('L') ? static_cast<std::int64_t>(w_['L']) : 1;
+        call_program_ = static_cast<int>(whole('P', 0, kMaxProgramNumber, "program number"));
+        call_count_ = w_.has('L') ? whole('L', 0, 99999999, "repeat count") : 1;
         call_offset_ = m->offset;
         flow = Flow::kCall;
       } else {
@@ -666,8 +670,8 @@ class Resolver {
       case 100: {
         use('L'), use('P');
         if (!w_.has('L') || !w_.has('P')) throw BlockError{g.offset, "G10 needs L2 or L20 and P"};
-        const int l = static_cast<int>(w_['L']);
-        int n = static_cast<int>(w_['P']);
+        const int l = static_cast<int>(whole('L', 0, 99, "G10 L"));
+        int n = static_cast<int>(whole('P', 0, 6 + 300, "work offset"));
         if (n == 0) n = work_offset_;
         if (n < 1 || n > 6 + 300) throw BlockError{w_.at('P'), fmt::format("G10 P{}: no such work offset", n)};
         if (l != 2 && l != 20) throw BlockError{w_.at('L'), fmt::format("G10 L{} is not supported (only L2 and L20)", l)};
@@ -788,14 +792,8 @@ class Resolver {
     if (dwells && (!cycle_dwell_s_ || *cycle_dwell_s_ < 0)) {
       throw BlockError{at, fmt::format("{} needs the dwell time P [s]", name)};
     }
-    int repeats = 1;
-    if (w_.has('L')) {
-      const double l = w_['L'];
-      if (l < 0 || l != std::floor(l)) {
-        throw BlockError{w_.at('L'), fmt::format("repeat count L{} is not a whole number", l)};
-      }
-      repeats = static_cast<int>(l);
-    }
+    // Repeats are bounded: each makes moves within this one block.
+    const int repeats = w_.has('L') ? static_cast<int>(whole('L', 0, 10000, "cycle repeat count")) : 1;
     double height = pos_[d];
     const double r = incremental_ ? height + *cycle_r_ : *cycle_r_;
     const double bottom = incremental_ ? r + *cycle_bottom_ : *cycle_bottom_;
@@ -877,11 +875,7 @@ class Resolver {
     double c1, c2;
     if (w_.has('P')) {
       use('P');
-      const double turns = w_['P'];
-      if (turns < 1 || turns != std::floor(turns)) {
-        throw BlockError{w_.at('P'), fmt::format("arc turn count P{} is not a positive integer", turns)};
-      }
-      a.turns = static_cast<std::int32_t>(turns);
+      a.turns = static_cast<std::int32_t>(whole('P', 1, 10000, "arc turn count"));
     }
     if (w_.has('R')) {
       use('R');
@@ -956,6 +950,16 @@ class Resolver {
     return first_axis_offset();
   }
   void use(char c) { used_ |= 1u << letter_index(c); }
+
+  /// Word c as a whole number from lo to hi; an error naming the word and the range otherwise.
+  long long whole(char c, long long lo, long long hi, const char* what) const {
+    const double v = w_[c];
+    if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v)) {
+      throw BlockError{w_.at(c), fmt::format("{}{} is not a valid {} (a whole number from {} to {})",
+                                             c, v, what, lo, hi)};
+    }
+    return static_cast<long long>(v);
+  }
 
   // ---- helpers ---------------------------------------------------------------------------
   double unit_scale() const { return inch_ ? kMmPerInch : 1.0; }
