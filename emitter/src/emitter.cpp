@@ -257,7 +257,7 @@ std::string format_number(double value, const NumberStyle& style) {
   static constexpr std::array<double, 10> kPow10{1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
   const int decimals = std::clamp(style.decimals, 0, 9);
   double rounded = std::round(value * kPow10[decimals]) / kPow10[decimals];
-  if (rounded == 0) rounded = 0;  // no "-0"
+  if (rounded == 0) rounded = 0;  // -0.0 == 0 too: this makes it +0, so no "-0.000"
   std::array<char, 64> buf;
   const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), rounded,
                                std::chars_format::fixed, decimals);

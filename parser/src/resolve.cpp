@@ -131,7 +131,6 @@ struct BlockWords {
   std::vector<Located> g;
   std::vector<Located> m;
   std::vector<std::pair<std::uint32_t, double>> assignments;  // target expr, value
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> named_assignments;  // name, value index
 
   bool has(char c) const { return present & (1u << letter_index(c)); }
   double operator[](char c) const { return value[letter_index(c)]; }
@@ -304,7 +303,7 @@ class Resolver {
     const ExprNode& e = p_.exprs[node];
     switch (e.op) {
       case ExprOp::kNumber: return e.number;
-      case ExprOp::kParameter: return read_parameter(parameter_number(e), e.offset);
+      case ExprOp::kParameter: return read_parameter(parameter_number(e));
       case ExprOp::kNamed:
         if (!named_set_[e.name]) {
           throw BlockError{e.offset, fmt::format("named parameter #<{}> is used before it is "
@@ -393,7 +392,7 @@ class Resolver {
     return static_cast<int>(r);
   }
 
-  double read_parameter(int number, std::uint32_t) {
+  double read_parameter(int number) const {
     const auto it = params_.find(number);
     return it == params_.end() ? 0.0 : it->second;  // unset parameters read 0 (#0 is null)
   }
