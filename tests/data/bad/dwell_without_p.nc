@@ -1,0 +1,2 @@
+; error: 2:1: G04 needs the dwell time P [s]
+G4
