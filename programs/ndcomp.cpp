@@ -11,7 +11,8 @@
 int main(int argc, char** argv) {
   using namespace ndcomp::cli;
   CLI::App app{"ndcomp: predicts how a five-axis machine moves, measures the datum-free (ND) "
-               "contouring error and corrects the NC program offline"};
+               "contouring error and corrects the NC program offline",
+               "ndcomp"};
   app.set_version_flag("--version", std::string("ndcomp ") + NDCOMP_VERSION_STRING);
   app.require_subcommand(1);
   const Runner check = add_check_command(app);

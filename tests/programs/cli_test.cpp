@@ -128,6 +128,19 @@ TEST_F(Cli, OutputsAreDeterministic) {
   }
 }
 
+TEST_F(Cli, ReadmeCliReferenceMatchesHelp) {
+  const std::string readme = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "README.md");
+  for (const std::string cmd : {"", "check ", "diff ", "testpiece "}) {
+    const RunResult r = ndcomp(cmd + "--help");
+    ASSERT_EQ(r.code, 0);
+    std::string help = r.out;
+    while (!help.empty() && help.back() == '\n') help.pop_back();
+    const std::string block = fmt::format("$ ndcomp {}--help\n{}\n```", cmd, help);
+    EXPECT_NE(readme.find(block), std::string::npos)
+        << "README's CLI reference is out of date for 'ndcomp " << cmd << "--help':\n" << block;
+  }
+}
+
 TEST_F(Cli, StdinWorks) {
   const RunResult r = ndcomp("check - --moves < examples/five_axis_demo.nc");
   EXPECT_EQ(r.code, 0) << r.err;
