@@ -5,12 +5,14 @@
 
 #include "ndcomp/core/text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
 #include "ndcomp/core/units.hpp"
+#include "ndcomp/emitter/emitter.hpp"
 
 namespace ndcomp::emit {
 namespace {
@@ -143,27 +145,54 @@ DiffResult diff(const Program& a, const Toolpath& ta, const Program& b, const To
     r.blocks.push_back(std::move(d));
   };
 
-  const std::vector<std::uint64_t> sa = signatures(a), sb = signatures(b);
+  // When a has no block the emitter inserted, b's marked blocks are insertions by construction:
+  // leave them out of the alignment, which then only has to find the unmarked edits (Myers'
+  // LCS costs (N + M) x edits, so a compensated program with many inserted blocks stays fast).
+  auto is_marked = [](const Program& p, const nc::Block& blk) {
+    return p.text(blk).find(kInsertMarker) != std::string_view::npos;
+  };
+  const bool a_marked = std::any_of(a.blocks.begin(), a.blocks.end(),
+                                    [&](const nc::Block& blk) { return is_marked(a, blk); });
+  std::vector<std::uint32_t> b_index;  // b blocks taking part in the alignment
+  std::vector<bool> marked(b.blocks.size(), false);
+  for (std::uint32_t i = 0; i < b.blocks.size(); ++i) {
+    marked[i] = !a_marked && is_marked(b, b.blocks[i]);
+    if (!marked[i]) b_index.push_back(i);
+  }
+  const std::vector<std::uint64_t> sa = signatures(a), all_b = signatures(b);
+  std::vector<std::uint64_t> sb;
+  sb.reserve(b_index.size());
+  for (std::uint32_t i : b_index) sb.push_back(all_b[i]);
   dtl::Diff<std::uint64_t, std::vector<std::uint64_t>> script(sa, sb);
   script.onHuge();
   script.compose();
+  auto add_unpaired = [&](bool added, std::uint32_t block) {
+    BlockDiff d;
+    d.status = added ? BlockStatus::kInserted : BlockStatus::kRemoved;
+    (added ? d.b_block : d.a_block) = block;
+    d.unpaired_moves = (added ? mb : ma).count(block);
+    ++(added ? r.inserted : r.removed);
+    r.blocks.push_back(std::move(d));
+  };
+  std::uint32_t next_b = 0;  // marked b blocks before this one are reported when reached
+  auto flush_marked = [&](std::uint32_t up_to) {
+    for (; next_b < up_to; ++next_b) {
+      if (marked[next_b]) add_unpaired(true, next_b);
+    }
+  };
   for (const auto& [element, info] : script.getSes().getSequence()) {
     (void)element;
-    if (info.type == dtl::SES_COMMON) {
-      pair_blocks(static_cast<std::uint32_t>(info.beforeIdx - 1),
-                  static_cast<std::uint32_t>(info.afterIdx - 1));
-    } else {
-      // A block of one program only: inserted into b, or removed from a.
-      const bool added = info.type == dtl::SES_ADD;
-      BlockDiff d;
-      d.status = added ? BlockStatus::kInserted : BlockStatus::kRemoved;
-      const auto block = static_cast<std::uint32_t>((added ? info.afterIdx : info.beforeIdx) - 1);
-      (added ? d.b_block : d.a_block) = block;
-      d.unpaired_moves = (added ? mb : ma).count(block);
-      ++(added ? r.inserted : r.removed);
-      r.blocks.push_back(std::move(d));
+    if (info.type == dtl::SES_DELETE) {
+      add_unpaired(false, static_cast<std::uint32_t>(info.beforeIdx - 1));
+      continue;
     }
+    const std::uint32_t ib = b_index[static_cast<std::size_t>(info.afterIdx - 1)];
+    flush_marked(ib);
+    next_b = ib + 1;
+    if (info.type == dtl::SES_COMMON) pair_blocks(static_cast<std::uint32_t>(info.beforeIdx - 1), ib);
+    else add_unpaired(true, ib);
   }
+  flush_marked(static_cast<std::uint32_t>(b.blocks.size()));
   const double paired = static_cast<double>(std::max<std::size_t>(r.paired_moves, 1));
   for (int x = 0; x < kAxisCount; ++x) r.axes[x].rms = std::sqrt(sum_sq[x] / paired);
   r.tip.rms = std::sqrt(tip_sq / paired);

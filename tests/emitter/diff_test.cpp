@@ -1,6 +1,8 @@
 // Diff: block alignment and per-axis differences.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
 #include "ndcomp/emitter/diff.hpp"
@@ -67,6 +69,37 @@ TEST(Diff, ChangedInsertedAndRemovedBlocks) {
   const std::string csv = diff_csv(a.program, b.program, d);
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "a_line,b_line,status,execution,dX,dY,dZ,dA,dB,dC");
   EXPECT_NE(csv.find("4,4,changed,1,0.004000,0.000000,,-0.010000,,"), std::string::npos);
+}
+
+TEST(Diff, TwoCompensatedProgramsAlignTheirInsertedBlocks) {
+  // Both programs hold marked blocks: they take part in the alignment like any other block.
+  const std::string a_text = "G1 X0 F100\nX1.0 (ndcomp: inserted)\nX2.000\n";
+  const std::string b_text = "G1 X0 F100\nX1.5 (ndcomp: inserted)\nX2.000\n";
+  const Loaded a = load("a.nc", a_text), b = load("b.nc", b_text);
+  const DiffResult d = diff(a.program, a.toolpath, b.program, b.toolpath);
+  EXPECT_EQ(d.changed, 1u);
+  EXPECT_EQ(d.inserted, 0u);
+  ASSERT_EQ(d.blocks.size(), 1u);
+  EXPECT_NEAR(d.blocks[0].deltas[0][nc::kX], 0.5, 1e-12);
+}
+
+TEST(Diff, ManyInsertedBlocksStayInOrder) {
+  std::string a_text = "G1 X0 F100\n", b_text = a_text;
+  for (int i = 1; i <= 200; ++i) {
+    a_text += fmt::format("X{}.000\n", i);
+    b_text += fmt::format("X{}.500 (ndcomp: inserted)\nX{}.000\n", i - 1, i);
+  }
+  const Loaded a = load("a.nc", a_text), b = load("b.nc", b_text);
+  const DiffResult d = diff(a.program, a.toolpath, b.program, b.toolpath);
+  EXPECT_EQ(d.inserted, 200u);
+  EXPECT_EQ(d.changed, 0u);
+  EXPECT_EQ(d.same, 201u);
+  std::uint32_t last = 0;
+  for (const BlockDiff& bd : d.blocks) {
+    ASSERT_TRUE(bd.b_block);
+    EXPECT_GT(*bd.b_block, last);  // reported in program order
+    last = *bd.b_block;
+  }
 }
 
 }  // namespace

@@ -53,6 +53,9 @@ class ProgramEdit {
   std::vector<Insert> inserts_;
 };
 
+/// The comment that marks a block the emitter inserted (`ndcomp diff` recognises it).
+inline constexpr const char* kInsertMarker = "(ndcomp: inserted)";
+
 struct EmitOptions {
   /// Lines of the header comment (written as `(text)` after the program's opening `%`/O lines);
   /// none by default, so that an unedited program comes out byte-identical.
@@ -60,7 +63,7 @@ struct EmitOptions {
   /// Edited values get at least this many decimals (the source's own count otherwise).
   int min_decimals = 0;
   /// Comment that marks an inserted block.
-  std::string insert_marker = "(ndcomp: inserted)";
+  std::string insert_marker = kInsertMarker;
 };
 
 /// The program's text with `edit` applied.
