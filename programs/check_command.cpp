@@ -16,6 +16,7 @@ Runner add_check_command(CLI::App& app) {
   struct Options {
     std::string input;
     bool moves = false;
+    bool json = false;
     std::string emit;
     bool in_place = false;
     ReadOptions read;
@@ -27,13 +28,22 @@ Runner add_check_command(CLI::App& app) {
   cmd->add_flag("--moves", o->moves,
                 "Print the resolved moves as CSV (line,kind,X,Y,Z,A,B,C,cx,cy,cz,plane,"
                 "feed_mode,feed,rtcp) instead of the summary");
+  cmd->add_flag("--json", o->json,
+                "Print the summary and the diagnostics as JSON (schema in the README); also on "
+                "bad input, with \"ok\": false");
   cmd->add_option("--emit", o->emit,
                   "Write the program back through the emitter to this file ('-' for standard "
                   "output); byte-identical to the input");
   cmd->add_flag("--in-place", o->in_place, "Allow --emit to write over the input");
   o->read.add_to(*cmd);
   return [o]() {
-    auto loaded = load_program(o->input, o->read);
+    std::vector<Diagnostic> diagnostics;
+    auto loaded = load_program(o->input, o->read, &diagnostics);
+    if (o->json) {
+      std::cout << nc::summary_json(o->input == "-" ? "<stdin>" : o->input,
+                                    loaded ? &loaded->program : nullptr,
+                                    loaded ? &loaded->toolpath : nullptr, diagnostics);
+    }
     if (!loaded) return kExitBadInput;
     if (!o->emit.empty()) {
       const std::string text = emit::emit(loaded->program, emit::ProgramEdit{});
@@ -44,6 +54,7 @@ Runner add_check_command(CLI::App& app) {
       }
       if (o->emit == "-") return kExitOk;
     }
+    if (o->json) return kExitOk;
     if (o->moves) {
       std::cout << nc::moves_csv(loaded->program, loaded->toolpath);
     } else {

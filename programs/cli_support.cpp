@@ -39,20 +39,30 @@ std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_na
   return std::move(r.machine);
 }
 
-std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options) {
+std::optional<LoadedProgram> load_program(const std::string& path,
+                                          const ReadOptions& options,
+                                          std::vector<Diagnostic>* collected) {
+  auto note = [&](const Diagnostic& d) {
+    report(d.format());
+    if (collected) collected->push_back(d);
+  };
   auto text = read_file(path);
   if (!text) {
     report(text.error());
+    if (collected) {
+      const std::string& e = text.error();
+      collected->push_back({Severity::kError, path, {}, e.substr(e.find("error: ") + 7)});
+    }
     return std::nullopt;
   }
   const std::string name = path == "-" ? "<stdin>" : path;
   nc::ParseOptions po;
   po.max_errors = options.max_errors;
   nc::ParseResult parsed = nc::parse(name, std::move(*text), po);
-  for (const auto& d : parsed.diagnostics) report(d.format());
+  for (const auto& d : parsed.diagnostics) note(d);
   if (!parsed.ok()) return std::nullopt;
   nc::ResolveResult resolved = nc::resolve(parsed.program, options.resolve_options());
-  for (const auto& d : resolved.diagnostics) report(d.format());
+  for (const auto& d : resolved.diagnostics) note(d);
   if (!resolved.ok()) return std::nullopt;
   return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath)};
 }

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <optional>
+#include <vector>
 #include <string>
 
 #include "ndcomp/kinematics/machine.hpp"
@@ -38,9 +39,11 @@ struct LoadedProgram {
   nc::Toolpath toolpath;
 };
 
-/// Reads, parses and resolves `path`, printing every diagnostic to stderr; nullopt when there
-/// was an error (the diagnostics say which).
-std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options);
+/// Reads, parses and resolves `path`, printing every diagnostic to stderr (and appending it to
+/// `collected` when given); nullopt when there was an error (the diagnostics say which).
+std::optional<LoadedProgram> load_program(const std::string& path,
+                                          const ReadOptions& options,
+                                          std::vector<Diagnostic>* collected = nullptr);
 
 /// Reads a machine file or shipped machine, printing its diagnostics; nullopt on error.
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/parser/geometry.hpp"
@@ -119,6 +120,57 @@ std::string format_summary(const Program& program, const Toolpath& tp, const Too
   if (s.dwell_s > 0) append_format(out, ", dwell {:.3f} s", s.dwell_s);
   out += '\n';
   return out;
+}
+
+}  // namespace ndcomp::nc
+
+namespace ndcomp::nc {
+
+std::string summary_json(const std::string& file, const Program* program, const Toolpath* tp,
+                         const std::vector<Diagnostic>& diagnostics) {
+  nlohmann::ordered_json j;
+  j["file"] = file;
+  bool ok = true;
+  nlohmann::ordered_json diags = nlohmann::ordered_json::array();
+  for (const Diagnostic& d : diagnostics) {
+    ok &= d.severity != Severity::kError;
+    diags.push_back({{"severity", d.severity == Severity::kError     ? "error"
+                                  : d.severity == Severity::kWarning ? "warning"
+                                                                     : "note"},
+                     {"line", d.location.line},
+                     {"column", d.location.column},
+                     {"message", d.message}});
+  }
+  j["ok"] = ok && program && tp;
+  if (program && tp) {
+    const ToolpathSummary s = summarize(*program, *tp);
+    j["blocks"] = s.blocks;
+    j["executed_blocks"] = s.executed_blocks;
+    nlohmann::ordered_json moves;
+    for (int k = 0; k < 5; ++k) moves[kind_name(static_cast<MoveKind>(k))] = s.moves_by_kind[k];
+    j["moves"] = moves;
+    nlohmann::ordered_json axes = nlohmann::ordered_json::array();
+    nlohmann::ordered_json extents = nlohmann::ordered_json::object();
+    const bool any_motion = tp->moves.size() > s.moves_by_kind[static_cast<int>(MoveKind::kDwell)];
+    for (int a = 0; a < kAxisCount; ++a) {
+      if (!(tp->axes_used & (1u << a))) continue;
+      const std::string name(1, kAxisLetters[a]);
+      axes.push_back(name);
+      if (any_motion) {
+        // Rounded to 1e-9 (mm | deg), far below any NC resolution: 15 deg, not 14.999999999999998.
+        auto tidy = [](double v) { return std::round(v * 1e9) / 1e9; };
+        extents[name] = {{"min", tidy(file_value(a, s.min[a]))},
+                         {"max", tidy(file_value(a, s.max[a]))},
+                         {"unit", is_rotary(a) ? "deg" : "mm"}};
+      }
+    }
+    j["axes"] = axes;
+    j["extents"] = extents;
+    j["path_length_mm"] = {{"feed", s.feed_length_mm}, {"rapid", s.rapid_length_mm}};
+    j["dwell_s"] = s.dwell_s;
+  }
+  j["diagnostics"] = diags;
+  return j.dump(2) + "\n";
 }
 
 }  // namespace ndcomp::nc

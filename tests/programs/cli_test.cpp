@@ -141,6 +141,28 @@ TEST_F(Cli, ReadmeCliReferenceMatchesHelp) {
   }
 }
 
+TEST_F(Cli, CheckJsonSummaryAndDiagnostics) {
+  RunResult r = ndcomp(fmt::format("check {} --json", kExample));
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["blocks"], 95);
+  EXPECT_EQ(j["moves"]["arc_ccw"], 4);
+  EXPECT_EQ(j["axes"], nlohmann::json::array({"X", "Y", "Z", "A", "B"}));
+  EXPECT_EQ(j["extents"]["A"]["max"], 15.0);
+  EXPECT_EQ(j["extents"]["A"]["unit"], "deg");
+  EXPECT_NEAR(j["path_length_mm"]["feed"].get<double>(), 412.3161, 1e-4);
+  write("bad.nc", "G0 X1\nG2 X5 R1 F1\n");
+  r = ndcomp(fmt::format("check '{}' --json", path("bad.nc")));
+  EXPECT_EQ(r.code, 1);
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["ok"], false);
+  ASSERT_EQ(j["diagnostics"].size(), 1u);
+  EXPECT_EQ(j["diagnostics"][0]["line"], 2);
+  EXPECT_EQ(j["diagnostics"][0]["column"], 7);
+  EXPECT_EQ(j["diagnostics"][0]["message"], "R1.0000 mm is less than half the chord 2.0000 mm");
+}
+
 TEST_F(Cli, StdinWorks) {
   const RunResult r = ndcomp("check - --moves < examples/five_axis_demo.nc");
   EXPECT_EQ(r.code, 0) << r.err;

@@ -3,6 +3,9 @@
 
 #include <array>
 #include <string>
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
 
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/toolpath.hpp"
@@ -34,6 +37,13 @@ struct ToolpathSummary {
 };
 
 ToolpathSummary summarize(const Program& program, const Toolpath& toolpath);
+
+/// The summary as JSON text (`ndcomp check --json`; schema in the README), with the
+/// diagnostics; `program`/`toolpath` may be null when reading failed.
+std::string summary_json(const std::string& file,
+                         const Program* program,
+                         const Toolpath* toolpath,
+                         const std::vector<Diagnostic>& diagnostics);
 
 /// Human-readable summary (several lines), as `ndcomp check` prints it.
 std::string format_summary(const Program& program,
