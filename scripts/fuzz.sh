@@ -10,7 +10,7 @@ scripts/bootstrap.sh build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DNDCOMP_BUILD_F
   -DBUILD_TESTING=OFF -DNDCOMP_WARNINGS_AS_ERRORS=OFF
 seeds=$(mktemp -d)
 trap 'rm -rf "$seeds"' EXIT
-mkdir -p "$seeds/nc" "$seeds/toml" fuzz/findings
+mkdir -p "$seeds/nc" "$seeds/toml" "$seeds/csv" fuzz/findings
 find examples tests/data/bad ../shared/corpus -type f \( -name '*.nc' -o -name '*.ngc' -o -name '*.gcode' \) \
   -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/nc/$(echo "$f" | md5sum | cut -c1-16)"; done
 find machines tests/data/bad_machines -name '*.toml' | while read -r f; do
@@ -22,5 +22,8 @@ run() {
     -rss_limit_mb=2048 -artifact_prefix="fuzz/findings/$target-" -print_final_stats=1 "$dir" 2>&1 |
     grep -E "INITED|DONE|Done [0-9]|ERROR|SUMMARY|stat::number_of_executed_units|Test unit written"
 }
+printf 't,X_cmd,X_act\n0,0,0\n0.001,0.25,0.2499\n' > "$seeds/csv/trace"
+printf 't,X,Y\n0,,1\r\n1,2,3\n' > "$seeds/csv/crlf"
 run parser_fuzzer "$seeds/nc"
 run machine_fuzzer "$seeds/toml"
+run csv_fuzzer "$seeds/csv"

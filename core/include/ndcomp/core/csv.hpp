@@ -1,0 +1,45 @@
+#pragma once
+/// Numeric CSV tables (traces, logs, error files): a header of column names, then rows of
+/// numbers. Readers look columns up by name, so their order does not matter and unknown ones
+/// are ignored.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
+
+namespace ndcomp {
+
+struct CsvTable {
+  std::vector<std::string> columns;  ///< header names, trimmed, quotes removed
+  std::vector<double> values;        ///< row-major; an empty cell is NaN
+  std::vector<std::uint32_t> lines;  ///< source line of each row (for diagnostics)
+
+  [[nodiscard]] std::size_t rows() const { return lines.size(); }
+  /// Index of the column `name`, if present.
+  [[nodiscard]] std::optional<std::size_t> column(std::string_view name) const;
+  [[nodiscard]] double at(std::size_t row, std::size_t col) const {
+    return values[row * columns.size() + col];
+  }
+};
+
+struct CsvOptions {
+  char separator = ',';
+  bool allow_empty_cells = true;  ///< empty cells read as NaN (axes a program does not use)
+  std::size_t max_errors = 20;
+};
+
+struct CsvResult {
+  std::optional<CsvTable> table;
+  std::vector<Diagnostic> diagnostics;
+};
+
+/// Reads CSV text. Every problem (no header, a duplicate or empty column name, a row with too
+/// few or too many cells, a cell that is not a finite number) is a diagnostic with line and
+/// column and the offending text; the table is returned only when there is none.
+CsvResult parse_csv(const std::string& file, std::string_view text, const CsvOptions& options = {});
+
+}  // namespace ndcomp

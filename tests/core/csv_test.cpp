@@ -1,0 +1,55 @@
+#include "ndcomp/core/csv.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace ndcomp {
+namespace {
+
+std::string first_error(std::string_view text, const CsvOptions& o = {}) {
+  const CsvResult r = parse_csv("t.csv", text, o);
+  EXPECT_FALSE(r.table);
+  return r.diagnostics.empty() ? "" : r.diagnostics[0].format();
+}
+
+TEST(Csv, ReadsColumnsByNameWithEmptyCellsAsNaN) {
+  const CsvResult r = parse_csv("t.csv", "t, \"X_cmd\" ,C_cmd\r\n0,1.5,\r\n\r\n0.001,-2e-3,+4\r\n");
+  ASSERT_TRUE(r.table) << r.diagnostics[0].format();
+  const CsvTable& t = *r.table;
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"t", "X_cmd", "C_cmd"}));
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(*t.column("X_cmd"), 1u);
+  EXPECT_FALSE(t.column("Y_cmd"));
+  EXPECT_DOUBLE_EQ(t.at(0, 1), 1.5);
+  EXPECT_TRUE(std::isnan(t.at(0, 2)));
+  EXPECT_DOUBLE_EQ(t.at(1, 1), -0.002);
+  EXPECT_DOUBLE_EQ(t.at(1, 2), 4);
+  EXPECT_EQ(t.lines[1], 4u);  // the blank line 3 is skipped, lines still count
+}
+
+TEST(Csv, ErrorsNameLineColumnAndText) {
+  EXPECT_EQ(first_error(""), "t.csv: error: no header line: the file is empty");
+  EXPECT_EQ(first_error("t,X,X\n"), "t.csv:1:5: error: column \"X\" appears twice in the header");
+  EXPECT_EQ(first_error("t,,X\n"), "t.csv:1:3: error: column 2 of the header has no name");
+  EXPECT_EQ(first_error("t,X\n0,1\n1\n"), "t.csv:3:1: error: row has 1 cells, the header 2");
+  EXPECT_EQ(first_error("t,X\n0,1,2\n"), "t.csv:2:1: error: row has 3 cells, the header 2");
+  EXPECT_EQ(first_error("t,X\n0,abc\n"), "t.csv:2:3: error: column \"X\": \"abc\" is not a finite number");
+  EXPECT_EQ(first_error("t,X\n0,nan\n"), "t.csv:2:3: error: column \"X\": \"nan\" is not a finite number");
+  EXPECT_EQ(first_error("t,X\n0,1e400\n"), "t.csv:2:3: error: column \"X\": \"1e400\" is not a finite number");
+  EXPECT_EQ(first_error("t,X\n0,1.5mm\n"), "t.csv:2:3: error: column \"X\": \"1.5mm\" is not a finite number");
+  EXPECT_EQ(first_error(std::string_view("t,X\n0,\0\n", 8)), "t.csv:2:3: error: NUL byte in CSV text");
+  CsvOptions strict;
+  strict.allow_empty_cells = false;
+  EXPECT_EQ(first_error("t,X\n0,\n", strict), "t.csv:2:3: error: empty cell in column \"X\"");
+}
+
+TEST(Csv, ErrorsAreBounded) {
+  std::string text = "t,X\n";
+  for (int i = 0; i < 10000; ++i) text += "0,bad\n";
+  const CsvResult r = parse_csv("t.csv", text);
+  EXPECT_EQ(r.diagnostics.size(), 21u);
+}
+
+}  // namespace
+}  // namespace ndcomp
