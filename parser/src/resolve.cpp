@@ -571,6 +571,7 @@ class Resolver {
       exact_stop_ = g->code == 610;
       if (g->code == 640) use('P'), use('Q');
     }
+    if (group(Group::kLookAhead)) use('P'), use('Q');  // G05.1 Q1 / G08 P1: on or off
     if (const auto& g = group(Group::kDistance)) incremental_ = g->code == 910;
     if (const auto& g = group(Group::kArcDistance)) absolute_ijk_ = g->code == 901;
     if (const auto& g = group(Group::kMotion)) {

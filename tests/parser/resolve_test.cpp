@@ -236,6 +236,37 @@ TEST(Resolve, ExactStopFlagsAndPerRevolutionFeed) {
   EXPECT_FALSE(m[4].flags & kExactStop);
 }
 
+TEST(Resolve, G92SuspendRestoreAndG10L20) {
+  const auto r = good(
+      "G0 X10\n"
+      "G92 X0\n"        // origin +10
+      "G0 X5\n"         // machine 15
+      "G92.2\n"         // suspended: the same point reads X15
+      "G0 X20\n"        // machine 20
+      "G92.3\n"         // restored: machine 20 reads X10
+      "G0 X11\n"        // machine 21
+      "G92.1\n"
+      "G10 L20 P1 X100\n"  // G54 so that the current point (machine 21) reads X100
+      "G0 X101\n");     // machine 22
+  const auto& m = r.tp().moves;
+  ASSERT_EQ(m.size(), 5u);
+  auto machine = [&](const Move& mv) { return mv.end[kX] + r.tp().frames[mv.frame].origin[kX]; };
+  EXPECT_NEAR(machine(m[1]), 15, kTol);
+  EXPECT_NEAR(m[2].end[kX], 20, kTol);
+  EXPECT_NEAR(machine(m[2]), 20, kTol);
+  EXPECT_NEAR(machine(m[3]), 21, kTol);
+  EXPECT_NEAR(r.tp().frames[m[4].frame].origin[kX], -79, kTol);
+  EXPECT_NEAR(machine(m[4]), 22, kTol);
+}
+
+TEST(Resolve, AcceptedCodesWithoutPathEffect) {
+  // Look-ahead (G05.1 Q1, G08 P1) and spindle speed modes change nothing of the path.
+  const auto r = good("G05.1 Q1\nG08 P1\nG96 S200\nG97 S3000 M3\nG1 X1 F100\n");
+  ASSERT_EQ(r.tp().moves.size(), 1u);
+  EXPECT_NEAR(r.tp().moves[0].end[kX], 1, kTol);
+  EXPECT_EQ(r.messages(), "");  // not even a warning: Q1 and P1 switch look-ahead on
+}
+
 TEST(Resolve, G30AndAdditionalWorkOffsets) {
   const auto r = good("G10 L2 P7 X-100\nG54.1 P1 G0 X0\nG30\n");
   const auto& m = r.tp().moves;
