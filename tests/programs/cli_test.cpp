@@ -163,6 +163,22 @@ TEST_F(Cli, CheckJsonSummaryAndDiagnostics) {
   EXPECT_EQ(j["diagnostics"][0]["message"], "R1.0000 mm is less than half the chord 2.0000 mm");
 }
 
+TEST_F(Cli, TestpieceOptions) {
+  RunResult r = ndcomp("testpiece s-path --chord-tolerance 0.01 --feed 2000 -o -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("feed 2000.0 mm/min, chord tolerance 0.0100 mm, 113 points)"), std::string::npos)
+      << r.out.substr(0, 400);
+  r = ndcomp("testpiece s-path -m head-table --rtcp -o -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("G43.4 H1\n"), std::string::npos);
+  EXPECT_EQ(ndcomp("testpiece s-path --feed 0 -o -").code, 2);
+  EXPECT_EQ(ndcomp("testpiece spiral -o -").code, 2);
+  r = ndcomp("testpiece s-path -m /no/such.toml -o -");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/no/such.toml: error: cannot open: No such file or directory\n");
+  EXPECT_TRUE(r.out.empty());
+}
+
 TEST_F(Cli, StdinWorks) {
   const RunResult r = ndcomp("check - --moves < examples/five_axis_demo.nc");
   EXPECT_EQ(r.code, 0) << r.err;
