@@ -21,7 +21,7 @@ inline constexpr int kExitInternal = 3;
 #ifndef NDCOMP_VERSION
 #define NDCOMP_VERSION "unknown"
 #endif
-inline constexpr const char* NDCOMP_VERSION_STRING = NDCOMP_VERSION;
+inline constexpr const char* kVersion = NDCOMP_VERSION;
 
 /// Options of every command that reads NC programs.
 struct ReadOptions {

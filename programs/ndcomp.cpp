@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ndcomp: predicts how a five-axis machine moves, measures the datum-free (ND) "
                "contouring error and corrects the NC program offline",
                "ndcomp"};
-  app.set_version_flag("--version", std::string("ndcomp ") + NDCOMP_VERSION_STRING);
+  app.set_version_flag("--version", std::string("ndcomp ") + kVersion);
   app.require_subcommand(1);
   const Runner check = add_check_command(app);
   const Runner diff = add_diff_command(app);

@@ -38,7 +38,7 @@ Runner add_testpiece_command(CLI::App& app) {
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->program.tool_version = NDCOMP_VERSION_STRING;
+    o->program.tool_version = kVersion;
     const testpiece::TestPiece piece =
         o->piece == "s-path" ? testpiece::s_path() : testpiece::butterfly();
     const auto text = testpiece::program(piece, *machine, o->program);

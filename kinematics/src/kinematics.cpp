@@ -141,6 +141,7 @@ RotaryProduct rotary_product(const Machine& m) {
     r.e2a = (r.u1 - k * r.u2) / n;
     r.e2b = -r.e1b;
     r.v_angle = std::atan2(r.v.dot(r.e2b), r.v.dot(r.e2a));
+    sin_cos(r.v_angle, r.v_sin, r.v_cos);
   }
   return r;
 }
@@ -240,7 +241,7 @@ Expected<InverseSolution> inverse(const Machine& m,
     // (alpha, -+g) about u2, so three arctangents give both solutions.
     const Turn p_angle = Turn::at(p.dot(rm.e1a), p.dot(rm.e1b));
     const Turn c1 = Turn::at(beta, g), c2 = Turn::at(alpha, g);
-    const Turn v_angle = Turn::of(rm.v_angle);
+    const Turn v_angle{rm.v_angle, rm.v_cos, rm.v_sin};
     candidates[count++] = {p_angle - c1, -c2 - v_angle};
     if (g > 0) candidates[count++] = {p_angle - (-c1), c2 - v_angle};
   }

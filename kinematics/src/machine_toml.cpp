@@ -2,7 +2,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <set>
 #include <toml++/toml.h>
 
 #include "ndcomp/core/files.hpp"

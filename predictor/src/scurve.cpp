@@ -61,7 +61,6 @@ std::optional<SCurve> SCurve::plan(double length, double v0, double v1, const Mo
     peak = lo;
   }
   SCurve s;
-  s.length_ = length;
   s.peak_ = peak;
   const Change up = change(v0, peak, l), down = change(peak, v1, l);
   const double cruise = peak > 0 ? std::max(0.0, (length - needed(peak)) / peak) : 0.0;

@@ -43,7 +43,6 @@ class Diagnostics {
   /// True once max_errors is reached: callers stop working on the input.
   [[nodiscard]] bool saturated() const { return errors_ >= max_errors_; }
   [[nodiscard]] const std::vector<Diagnostic>& items() const { return items_; }
-  [[nodiscard]] const std::string& file() const { return file_; }
 
  private:
   [[nodiscard]] bool seen(SourceLocation at, const std::string& message) const;

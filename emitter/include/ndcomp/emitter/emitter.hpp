@@ -32,8 +32,6 @@ class ProgramEdit {
   /// words. Several insertions after one block come out in call order.
   void insert_after(std::uint32_t after_block, std::uint32_t like_block, std::vector<WordValue> values);
 
-  [[nodiscard]] bool empty() const { return changes_.empty() && inserts_.empty(); }
-
  private:
   friend std::string emit(const nc::Program&, const ProgramEdit&, const struct EmitOptions&);
 

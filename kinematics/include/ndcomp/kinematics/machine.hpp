@@ -67,7 +67,7 @@ struct RotaryProduct {
   /// Bases of the planes across u1 and u2 (e1a x e1b = u1, e2a x e2b = u2) in which the two
   /// solutions of the product are mirror images, and the angle of v about u2 in its basis.
   Eigen::Vector3d e1a, e1b, e2a, e2b;
-  double v_angle = 0;
+  double v_angle = 0, v_cos = 1, v_sin = 0;  ///< and its cosine and sine
 };
 
 struct Machine {

@@ -37,7 +37,6 @@ class SCurve {
   static double max_end_speed(double length, double v0, const MotionLimits& limits);
 
   [[nodiscard]] double duration() const { return start_time_.back(); }
-  [[nodiscard]] double length() const { return length_; }
   [[nodiscard]] double peak_speed() const { return peak_; }
   /// State at time t in [0, duration()] (clamped).
   [[nodiscard]] MotionState at(double t) const;
@@ -56,7 +55,6 @@ class SCurve {
   std::array<double, 7> jerk_{};
   std::array<double, 8> start_time_{};    // phase k runs from start_time_[k] to start_time_[k+1]
   std::array<MotionState, 8> start_{};    // state at the start of each phase
-  double length_ = 0;
   double peak_ = 0;
 };
 
