@@ -42,6 +42,10 @@ Runner add_compensate_command(CLI::App& app) {
       ->check(CLI::Range(0.05, 1.5))->capture_default_str();
   cmd->add_option("--cap", o->settings.cap_mm, "Largest total correction of one point [mm]")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--insert-tolerance", o->settings.insert_tolerance_mm,
+                  "Insert a point inside a move where the error between its points bends away from a straight "
+                  "line by more than this [mm]; 0: never")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--summary", o->summary, "Summary JSON");
   o->read.add_to(*cmd);
   return [o]() {
@@ -71,17 +75,18 @@ Runner add_compensate_command(CLI::App& app) {
     j["machine"] = machine->name;
     j["objective"] = o->objective;
     j["points"] = c->points;
+    j["inserted"] = c->inserted;
     j["best"] = c->best;
     j["iterations"] = nlohmann::ordered_json::array();
-    std::string table = fmt::format("{}: {} block end points corrected on machine {}, objective {}\n", o->program,
-                                    c->points, machine->name, o->objective);
-    table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11}\n", "iter", "ND MAX", "ND RMS",
-                         "clas. MAX", "clas. RMS", "orient MAX", "form", "correction");
+    std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
+                                    o->program, c->points, c->inserted, machine->name, o->objective);
+    table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>8}\n", "iter", "ND MAX", "ND RMS",
+                         "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "inserted");
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {
       const comp::Iteration& i = c->iterations[k];
-      table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f}{}\n", k,
+      table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>8}{}\n", k,
                            i.nd_max, i.nd_rms, i.classic_max, i.classic_rms, units::rad_to_deg(i.orientation_max_rad),
-                           i.form_error_mm, i.largest_correction_mm, k == c->best ? "  <- written" : "");
+                           i.form_error_mm, i.largest_correction_mm, i.inserted, k == c->best ? "  <- written" : "");
       j["iterations"].push_back({{"nd_max_mm", i.nd_max},
                                  {"nd_rms_mm", i.nd_rms},
                                  {"classic_max_mm", i.classic_max},
@@ -90,7 +95,8 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"orient_rms_deg", units::rad_to_deg(i.orientation_rms_rad)},
                                  {"form_error_mm", i.form_error_mm},
                                  {"largest_correction_mm", i.largest_correction_mm},
-                                 {"capped", i.capped}});
+                                 {"capped", i.capped},
+                                 {"inserted", i.inserted}});
     }
     table += "  (mm; orientation in deg; errors of the predicted path against the original program's)\n";
     auto out = OutputFile::open(o->output, {.protected_input = o->program});

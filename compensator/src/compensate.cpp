@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ndcomp/core/units.hpp"
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/predictor/path.hpp"
@@ -15,13 +16,16 @@ namespace {
 
 using est::Vec3;
 
-/// A block end point that is corrected: a linear feed move's programmed pose and where it lies
-/// on the ideal path.
-struct Point {
-  std::size_t move = 0;
+/// A point of the program that the correction moves: the end of a linear feed move, or a point
+/// inserted inside one (at `fraction` of it). Where the machine stops at a move's end every axis
+/// reaches its command at rest, so that point is met exactly and held (`pinned`).
+struct Node {
+  std::size_t move = 0;   ///< index into the original Toolpath::moves
+  double fraction = 1;    ///< of the move's path parameter
+  bool pinned = false;
   kin::JointVector q = kin::JointVector::Zero();  ///< programmed axes
   kin::ToolPose pose;                             ///< programmed tool pose
-  est::Foot foot;
+  est::Foot foot;                                 ///< where it lies on the ideal path
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
 };
 
@@ -42,6 +46,21 @@ struct ErrorProfile {
     const double w = u1 > u0 ? (u - u0) / (u1 - u0) : 0.0;
     return e0 + w * (e1 - e0);
   }
+
+  /// Where the error between two nodes of a piece strays farthest from the straight line
+  /// between its values at them: (deviation, u); deviation 0 where no sample lies between.
+  [[nodiscard]] std::pair<double, double> bulge(std::uint32_t piece, double ua, double ub) const {
+    const auto& p = pieces[piece];
+    const Vec3 ea = at(piece, ua), eb = at(piece, ub);
+    std::pair<double, double> worst{0.0, ua};
+    auto it = std::upper_bound(p.begin(), p.end(), ua, [](double v, const auto& e) { return v < e.first; });
+    for (; it != p.end() && it->first < ub; ++it) {
+      const double w = (it->first - ua) / (ub - ua);
+      const double d = (it->second - (ea + w * (eb - ea))).norm();
+      if (d > worst.first) worst = {d, it->first};
+    }
+    return worst;
+  }
 };
 
 bool unsupported_units(const nc::Program& program) {
@@ -49,6 +68,40 @@ bool unsupported_units(const nc::Program& program) {
     if (w.letter == 'G' && (w.value == 20 || w.value == 91)) return true;
   }
   return false;
+}
+
+
+/// The node at `fraction` of a move's segment, on the programmed path.
+Node node_on(const kin::Machine& m, const est::IdealPath& ideal, const pred::Segment& g, double fraction) {
+  Node n;
+  n.move = g.move;
+  n.fraction = fraction;
+  n.q = fraction >= 1 ? g.q1 : pred::axes_at(m, g, fraction * g.length);
+  n.pose = kin::forward(m, n.q);
+  n.foot = ideal.foot(n.pose.tip);
+  return n;
+}
+
+/// The corrected end of a node's move piece in the move's work coordinates (X Y Z and the
+/// rotary axes as at the node), or why the corrected tip is out of reach.
+Expected<nc::AxisVector> corrected_end(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
+                                       const Node& n) {
+  kin::JointVector target = n.q;
+  if (mv.tool_length == nc::ToolLength::kRtcp) {
+    target.head<3>() = n.pose.tip + n.correction;  // the programmed X Y Z is the tool tip
+  } else if (!n.correction.isZero()) {
+    kin::InverseOptions io;
+    io.check_limits = false;  // build_path checks the corrected program's limits
+    const auto sol = kin::inverse(m, {n.pose.tip + n.correction, n.pose.axis}, n.q, io);
+    if (!sol) return Error{sol.error()};
+    target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed
+  }
+  nc::AxisVector end = mv.end;
+  const auto& origin = tp.frames[mv.frame].origin;
+  for (int k = 0; k < kin::kAxisCount; ++k) {
+    if (k < 3 || n.fraction < 1) end[static_cast<std::size_t>(k)] = target[k] - origin[static_cast<std::size_t>(k)];
+  }
+  return end;
 }
 
 }  // namespace
@@ -64,59 +117,62 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
   const est::IdealPath ideal(programmed.tips, programmed.axes, {}, programmed.breaks);
 
-  // The points: the end of every linear feed move and of a rapid before one (arcs keep their
-  // programmed geometry).
-  std::vector<Point> points;
-  kin::JointVector q = path->start;
-  for (std::size_t i = 0; i < tp.moves.size(); ++i) {
-    const nc::Move& mv = tp.moves[i];
-    if (mv.kind == nc::MoveKind::kDwell) continue;
-    auto end = pred::move_axes(m, tp, mv, q);
-    if (!end) return Error{end.error()};
-    q = *end;
-    // A rapid's end starts the feed run after it: it is a point of the ideal path too.
-    const bool starts_run = mv.kind == nc::MoveKind::kRapid && i + 1 < tp.moves.size() &&
-                            tp.moves[i + 1].kind == nc::MoveKind::kLinear;
-    if (mv.kind != nc::MoveKind::kLinear && !starts_run) continue;
-    Point p;
-    p.move = i;
-    p.q = q;
-    p.pose = kin::forward(m, q);
-    p.foot = ideal.foot(p.pose.tip);
-    points.push_back(p);
+  // One node at the end of every linear feed move (arcs keep their programmed geometry), in
+  // program order; inserted nodes join them, sorted by (move, fraction).
+  std::vector<Node> nodes;
+  std::vector<const pred::Segment*> segment_of(tp.moves.size(), nullptr);
+  for (std::size_t i = 0; i < path->segments.size(); ++i) {
+    const pred::Segment& g = path->segments[i];
+    segment_of[g.move] = &g;
+    // A rapid's end starts the feed run after it: a point of the ideal path too, and a stop.
+    const bool starts_run = g.rapid && i + 1 < path->segments.size() && !path->segments[i + 1].rapid &&
+                            tp.moves[path->segments[i + 1].move].kind == nc::MoveKind::kLinear;
+    if (tp.moves[g.move].kind != nc::MoveKind::kLinear && !starts_run) continue;
+    Node n = node_on(m, ideal, g, 1.0);
+    n.pinned = g.stop_at_end;
+    nodes.push_back(n);
   }
 
+  // Blocks of one move only can be split (not a canned cycle's).
+  std::vector<std::uint8_t> single_move(tp.moves.size(), 0);
+  for (std::size_t i = 0; i < tp.moves.size(); ++i) {
+    const std::uint32_t b = tp.moves[i].block;
+    single_move[i] = b > 0 && (i == 0 || tp.moves[i - 1].block != b) && (i + 1 == tp.moves.size() || tp.moves[i + 1].block != b);
+  }
+  auto where = [&](const Node& n) { return fmt::format("{}:{}", program.file, program.blocks[tp.moves[n.move].block].line); };
+  // The program with the present corrections: each move with nodes inside it split at them.
+  auto corrected_toolpath = [&]() -> Expected<nc::Toolpath> {
+    nc::Toolpath out = tp;
+    out.moves.clear();
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < tp.moves.size(); ++i) {
+      double from = 0;
+      for (; k < nodes.size() && nodes[k].move == i; ++k) {
+        nc::Move mv = tp.moves[i];
+        auto end = corrected_end(m, tp, mv, nodes[k]);
+        if (!end) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), end.error())};
+        mv.end = *end;
+        if (mv.feed_mode == nc::FeedMode::kInverseTime) mv.feed /= nodes[k].fraction - from;  // same time
+        from = nodes[k].fraction;
+        out.moves.push_back(mv);
+      }
+      if (from == 0) out.moves.push_back(tp.moves[i]);
+    }
+    return out;
+  };
+
   Compensation out;
-  out.points = points.size();
-  std::vector<Vec3> best(points.size(), Vec3::Zero());
+  std::vector<Node> best = nodes;
   double best_objective = std::numeric_limits<double>::infinity();
   double gain = options.gain;
-  est::Estimate best_estimate;
+  est::ToolSamples best_samples;
+  est::RigidTransform target;  // identity
   for (int iteration = 0; iteration <= options.iterations; ++iteration) {
-    // The program with the corrections so far.
-    nc::Toolpath corrected = tp;
-    for (const Point& p : points) {
-      if (p.correction.isZero()) continue;
-      nc::Move& mv = corrected.moves[p.move];
-      const auto& origin = tp.frames[mv.frame].origin;
-      kin::JointVector target = p.q;
-      if (mv.tool_length == nc::ToolLength::kRtcp) {
-        target.head<3>() += p.correction;  // the programmed X Y Z is the tool tip
-      } else {
-        kin::InverseOptions io;
-        io.check_limits = false;  // build_path below checks the corrected program's limits
-        const auto sol = kin::inverse(m, {p.pose.tip + p.correction, p.pose.axis}, p.q, io);
-        if (!sol) {
-          return Error{fmt::format("{}:{}: error: the corrected point is out of reach: {}", program.file,
-                                   program.blocks[mv.block].line, sol.error())};
-        }
-        target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed
-      }
-      for (int k = 0; k < 3; ++k) mv.end[static_cast<std::size_t>(k)] = target[k] - origin[static_cast<std::size_t>(k)];
-    }
+    auto corrected = corrected_toolpath();
+    if (!corrected) return Error{corrected.error()};
     // Predict it and measure against the original ideal path.
     est::ToolSamples samples;
-    const auto summary = pred::simulate(program, corrected, m, [&](const kin::TraceSample& s) {
+    const auto summary = pred::simulate(program, *corrected, m, [&](const kin::TraceSample& s) {
       if (!s.rapid) samples.add(s);
     });
     if (!summary) return Error{summary.error()};
@@ -132,63 +188,124 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     it.orientation_max_rad = st.orientation_rad.max;
     it.orientation_rms_rad = st.orientation_rad.rms;
     it.form_error_mm = 2 * e.xi;
-    for (const Point& p : points) {
-      it.largest_correction_mm = std::max(it.largest_correction_mm, p.correction.norm());
-      it.capped += p.correction.norm() >= options.cap_mm - 1e-12 ? 1 : 0;
+    for (const Node& n : nodes) {
+      it.largest_correction_mm = std::max(it.largest_correction_mm, n.correction.norm());
+      it.capped += n.correction.norm() >= options.cap_mm - 1e-12 ? 1 : 0;
+      it.inserted += n.fraction < 1 ? 1 : 0;
     }
     out.iterations.push_back(it);
     const double objective = options.objective == Objective::kNd ? it.nd_max : it.classic_max;
     if (objective < best_objective) {
       best_objective = objective;
       out.best = out.iterations.size() - 1;
-      for (std::size_t k = 0; k < points.size(); ++k) best[k] = points[k].correction;
-      out.toolpath = std::move(corrected);
-      best_estimate = std::move(e);
+      best = nodes;
+      out.toolpath = std::move(*corrected);
+      best_samples = std::move(samples);
+      // The target: the ideal path itself (classic), or placed where the uncompensated path
+      // fits it best (ND), held there: a placement chosen anew each iteration would move the
+      // target by its own change, and the corrections would chase it.
+      if (iteration == 0 && options.objective == Objective::kNd) target = e.m;
     } else {
       // Worse: back to the best corrections, and a smaller step from there.
       gain /= 2;
       if (gain < options.gain / 8) break;  // no further improvement
-      for (std::size_t k = 0; k < points.size(); ++k) points[k].correction = best[k];
+      nodes = best;
     }
     if (best_objective <= options.tolerance_mm || iteration == options.iterations) break;
 
-    // Each point moves against the error found where the predicted tool passes it, in the
-    // ideal path's frame: towards M C (ND) or towards C itself (classic).
+    // Each node moves against the error found where the predicted tool passes it: towards
+    // M C (ND) or towards C itself (classic).
     ErrorProfile profile;
     profile.pieces.resize(ideal.pieces());
-    const Eigen::Matrix3d rt = best_estimate.m.rotation().transpose();
-    for (const est::SampleError& r : best_estimate.samples) {
-      const Vec3 error = options.objective == Objective::kNd ? Vec3(rt * r.e) : r.classic_e;
-      profile.pieces[r.foot.piece].emplace_back(r.foot.u, error);
+    for (const est::Deviation& d : est::deviations(ideal, best_samples.actual, target)) {
+      profile.pieces[d.foot.piece].emplace_back(d.foot.u, d.e);
     }
     for (auto& piece : profile.pieces) {
       std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     }
-    // The step of each point, smoothed [1 2 1] / 4 with its neighbours on the same piece: a
+    // Where the error between two nodes of one move bends away from the straight line between
+    // its values at them by more than the tolerance, a node is inserted where it strays most:
+    // nodes at the block ends alone cannot follow it (the start from rest after a stop).
+    std::vector<Node> grown;
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const Node& n = nodes[k];
+      const pred::Segment& g = *segment_of[n.move];
+      // The node the move piece starts from: the one before in the same move, or the end of
+      // the move before (none after a rapid or an arc: those start from their programmed end).
+      const Node* prev = k > 0 && (nodes[k - 1].move == n.move || nodes[k - 1].move + 1 == n.move) ? &nodes[k - 1] : nullptr;
+      const double from = prev && prev->move == n.move ? prev->fraction : 0.0;
+      const est::Foot start = prev ? prev->foot : ideal.foot(kin::forward(m, g.q0).tip);
+      // (Not between two stops: there nothing moves the path but the inserted nodes themselves.)
+      const bool free_end = !n.pinned || (prev && !prev->pinned);
+      if (options.insert_tolerance_mm > 0 && free_end && !g.rapid && single_move[n.move] && start.piece == n.foot.piece &&
+          n.foot.u - start.u > 2 * options.insert_spacing_mm) {
+        const auto [deviation, u] = profile.bulge(n.foot.piece, start.u + options.insert_spacing_mm,
+                                                  n.foot.u - options.insert_spacing_mm);
+        if (deviation > options.insert_tolerance_mm) {
+          const double w = (u - start.u) / (n.foot.u - start.u);
+          Node inserted = node_on(m, ideal, g, from + w * (n.fraction - from));
+          const Vec3 before = prev ? prev->correction : Vec3::Zero();
+          inserted.correction = before + w * (n.correction - before);  // the corrected path as it was
+          grown.push_back(inserted);
+        }
+      }
+      grown.push_back(n);
+    }
+    nodes = std::move(grown);
+    // The step of each node, smoothed [1 2 1] / 4 with its neighbours on the same piece: a
     // jagged correction would make the interpolator slow down at every block and excite the
     // drives, which changes the very errors it corrects.
-    std::vector<Vec3> step(points.size());
-    for (std::size_t k = 0; k < points.size(); ++k) step[k] = profile.at(points[k].foot.piece, points[k].foot.u);
-    for (std::size_t k = 0; k < points.size(); ++k) {
+    std::vector<Vec3> step(nodes.size());
+    for (std::size_t k = 0; k < nodes.size(); ++k) step[k] = profile.at(nodes[k].foot.piece, nodes[k].foot.u);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      Node& n = nodes[k];
+      if (n.pinned) {
+        // Met exactly at rest: held on the ideal path itself (classic), or moved with the best
+        // placement M C of it (ND: the form is free of where the whole path lies).
+        if (options.objective == Objective::kNd) n.correction += gain * step[k];
+        continue;
+      }
       Vec3 sum = 2 * step[k];
       double weight = 2;
       for (const std::size_t j : {k - 1, k + 1}) {
-        if (j < points.size() && points[j].foot.piece == points[k].foot.piece) {
+        if (j < nodes.size() && nodes[j].foot.piece == n.foot.piece) {
           sum += step[j];
           weight += 1;
         }
       }
-      Point& p = points[k];
-      p.correction += gain * sum / weight;
-      if (p.correction.norm() > options.cap_mm) p.correction *= options.cap_mm / p.correction.norm();
+      n.correction += gain * sum / weight;
+      if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
     }
   }
-  // The corrected words: X Y Z of every corrected move, in the program's (absolute mm) terms.
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    if (best[k].isZero()) continue;
-    const nc::Move& mv = out.toolpath.moves[points[k].move];
-    for (int a = 0; a < 3; ++a) out.edit.set(mv.block, "XYZ"[a], mv.end[static_cast<std::size_t>(a)]);
+  // The corrected words: X Y Z of every corrected end point (and F under G93 where a move was
+  // split), and a block before it for each node inserted inside it.
+  for (std::size_t k = 0; k < best.size();) {
+    const std::size_t move = best[k].move;
+    const nc::Move& mv = tp.moves[move];
+    double from = 0;
+    for (; k < best.size() && best[k].move == move; ++k) {
+      const Node& n = best[k];
+      auto end = corrected_end(m, tp, mv, n);
+      if (!end) return Error{end.error()};  // not seen: the same ends were predicted above
+      std::vector<emit::WordValue> values;
+      for (int a = 0; a < kin::kAxisCount; ++a) {
+        if (a >= 3 && (n.fraction >= 1 || !m.has_axis[a])) continue;
+        const double v = (*end)[static_cast<std::size_t>(a)];
+        values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
+      }
+      if (mv.feed_mode == nc::FeedMode::kInverseTime && (n.fraction < 1 || from > 0)) {
+        values.push_back({'F', 60 * mv.feed / (n.fraction - from)});
+      }
+      from = n.fraction;
+      if (n.fraction < 1) {
+        ++out.inserted;
+        out.edit.insert_after(mv.block - 1, mv.block, values);
+      } else if (!n.correction.isZero() || values.size() > 3) {
+        for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
+      }
+    }
   }
+  for (const Node& n : best) out.points += n.pinned ? 0 : 1;
   return out;
 }
 

@@ -8,6 +8,26 @@
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::est {
+
+Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, const Foot& previous) {
+  const Foot branch = ideal.follow(q, previous);
+  // Lost the branch (Newton jumped): far off compared with the nearest point.
+  return branch.distance > 2 * nearest.distance + 0.05 ? nearest : branch;
+}
+
+std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3>& actual, const RigidTransform& m) {
+  const Eigen::Matrix3d rot = m.rotation();
+  std::vector<Deviation> out(actual.size());
+  Foot branch;
+  for (std::size_t k = 0; k < actual.size(); ++k) {
+    const Vec3 q = rot.transpose() * (actual[k] - m.t);
+    const Foot f = k == 0 ? ideal.foot(q) : ideal.foot_near(q, branch);
+    branch = k == 0 ? f : own_branch(ideal, q, f, branch);
+    out[k] = {rot * branch.point + m.t - actual[k], branch};
+  }
+  return out;
+}
+
 namespace {
 
 /// The errors of sample k under transform m, zone xi (all but the classical estimators).
@@ -24,9 +44,7 @@ SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size
   const Foot f = ideal.foot(q);                 // nearest point of C to M^-1 P_a
   r.e = rot * f.point + m.t - pa;
   r.nd = r.e.norm();
-  branch = k == 0 ? f : ideal.follow(q, branch);
-  // Lost the branch (Newton jumped): far off compared with the nearest point.
-  if (branch.distance > 2 * f.distance + 0.05) branch = f;
+  branch = k == 0 ? f : own_branch(ideal, q, f, branch);
   if (!s.actual_axis.empty()) {
     r.orientation_rad = angle_between(s.actual_axis[k], rot * ideal.axis(branch.piece, branch.u));
   }

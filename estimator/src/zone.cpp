@@ -282,11 +282,11 @@ void MinimumZone::minimax(const std::vector<std::size_t>& set, std::array<double
   std::vector<Linear> lin(set.size());
   std::vector<Eigen::Matrix<double, 6, 1>> g(set.size());
   std::vector<double> rhs(set.size());
-  auto worst = [&](const std::array<double, 6>& at) {
-    double f = 0;
-    const Pose o = pose(at.data());
-    for (std::size_t j : set) f = std::max(f, evaluate(samples_[j], o, Search::kBranch));
-    return f;
+  // A trial point's feet are kept apart and taken over only with the point: feet followed to a
+  // rejected point and back can settle on another, farther branch and undo the descent.
+  std::vector<Foot> feet_next(set.size()), feet_newton(set.size());
+  auto worst = [&](const std::array<double, 6>& at, std::vector<Foot>& feet) {
+    return worst_on_branch(set, pose(at.data()), feet);
   };
   auto moved = [&](const Eigen::Matrix<double, 6, 1>& step) {
     std::array<double, 6> next = x;
@@ -316,7 +316,7 @@ void MinimumZone::minimax(const std::vector<std::size_t>& set, std::array<double
     const double predicted = shift - w;
     if (f - predicted <= 1e-11) break;  // no linear decrease left worth having
     std::array<double, 6> next = moved(step);
-    double f_next = worst(next);
+    double f_next = worst(next, feet_next);
     // The constraints the linear step holds tight are the active set's guess: a Newton step on
     // them converges fast where fewer than seven are active (not a vertex of the linear model).
     if (f > 1e-9) {
@@ -327,28 +327,47 @@ void MinimumZone::minimax(const std::vector<std::size_t>& set, std::array<double
       Eigen::Matrix<double, 6, 1> dx;
       if (kkt_step(active, f, dx) && dx.lpNorm<Eigen::Infinity>() <= radius && within_bound(moved(dx))) {
         const std::array<double, 6> newton = moved(dx);
-        const double f_newton = worst(newton);
+        const double f_newton = worst(newton, feet_newton);
         if (f_newton < f_next) {
           next = newton;
           f_next = f_newton;
+          feet_next.swap(feet_newton);
         }
       }
     }
     const double rho = (f - f_next) / (f - predicted);
-    if (rho > 0) x = next;
+    if (rho > 0) {
+      x = next;
+      for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet_next[k];
+    }
     radius = rho > 0.75 ? 2 * radius : (rho < 0.25 ? radius / 4 : radius);
   }
-  z = worst(x);
+  z = worst(x, feet_next);
+}
+
+double MinimumZone::worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const {
+  double f = 0;
+  for (std::size_t k = 0; k < set.size(); ++k) {
+    Sample s = samples_[set[k]];
+    f = std::max(f, evaluate(s, o, Search::kBranch));
+    feet[k] = s.foot;
+  }
+  return f;
 }
 
 void MinimumZone::least_squares(const std::vector<std::size_t>& set, std::array<double, 6>& x) {
   // Levenberg-Marquardt on sum |M c_j - p_j|^2 with the residuals in the curve's normal plane
   // (rank 2 per sample: fast where M can put the curve through every point, and the damping
   // holds the directions a few samples leave free).
+  std::vector<Foot> feet(set.size());
   auto cost_at = [&](const std::array<double, 6>& at) {
     const Pose o = pose(at.data());
     double c = 0;
-    for (std::size_t j : set) c += std::pow(evaluate(samples_[j], o, Search::kBranch), 2);
+    for (std::size_t k = 0; k < set.size(); ++k) {
+      Sample s = samples_[set[k]];
+      c += std::pow(evaluate(s, o, Search::kBranch), 2);
+      feet[k] = s.foot;
+    }
     return c;
   };
   double cost = cost_at(x), damping = 1e-6;
@@ -371,6 +390,7 @@ void MinimumZone::least_squares(const std::vector<std::size_t>& set, std::array<
     if (next_cost < cost) {
       x = next;
       cost = next_cost;
+      for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
       damping = std::max(1e-9, damping / 10);
     } else {
       damping *= 10;
@@ -497,8 +517,14 @@ void MinimumZone::solve(int rounds) {
     }
     // Then min over x of max_j d_j(x) on the support set (linear steps in a trust region,
     // Newton steps on the active set).
+    const std::array<double, 6> start = x;
+    const double z_start = z;
     minimax(set, x, z);
     z = worst(x);  // the optimisation follows each sample's branch; the zone is the whole path's
+    if (z > z_start) {  // a branch the optimisation followed away from the whole path's nearest
+      x = start;
+      z = z_start;
+    }
     std::vector<std::pair<double, std::size_t>> outside = verify(x, z);
     x_ = x;
     if (outside.empty()) {

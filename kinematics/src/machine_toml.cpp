@@ -335,7 +335,7 @@ class Reader {
       return;
     }
     allow_keys(*t, "interpolator.", {"period", "servo_period", "lookahead", "acceleration_filter",
-                                     "jerk_filter", "corner_angle"});
+                                     "jerk_filter", "corner_angle", "in_position"});
     auto& s = m.interpolator;
     s.period_s = number(*t, "period", "interpolator.", "s", Check::kPositive, false).value_or(s.period_s);
     s.servo_period_s = number(*t, "servo_period", "interpolator.", "s", Check::kPositive, false)
@@ -364,6 +364,10 @@ class Reader {
       } else {
         s.corner_angle_rad = *v * units::kRadPerDeg;
       }
+    }
+    if (const auto v = number(*t, "in_position", "interpolator.", "mm | deg", Check::kPositive, false)) {
+      s.in_position_mm = *v;
+      s.in_position_rad = *v * units::kRadPerDeg;
     }
     if (const toml::node* la = t->get("lookahead")) {
       // is_integer() first: toml++'s float-to-integer conversion overflows on huge floats.

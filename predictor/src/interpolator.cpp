@@ -200,12 +200,8 @@ Interpolator::Interpolator(const kin::Machine& m, const Plan& plan) : machine_(m
   window1_.assign(plan.filter1, start);
   window2_.assign(plan.filter2, start);
   segments_.assign((plan.filter1 + plan.filter2 - 2) / 2 + 1, 0);
-  last_ = sample_count() - 1;
-}
-
-std::size_t Interpolator::sample_count() const {
-  return static_cast<std::size_t>(std::llround(plan_.end_time / plan_.period_s)) +
-         static_cast<std::size_t>(plan_.filter1 + plan_.filter2 - 2) + 1;
+  last_ = static_cast<std::size_t>(std::llround(plan.end_time / plan.period_s)) +
+          static_cast<std::size_t>(plan.filter1 + plan.filter2 - 2);
 }
 
 JointVector Interpolator::raw_at(std::size_t k, std::uint32_t& segment) {
@@ -231,11 +227,21 @@ JointVector mean(const std::deque<JointVector>& w) {
 }
 }  // namespace
 
-bool Interpolator::next(CommandSample& out) {
-  if (k_ > last_) return false;
+bool Interpolator::next(CommandSample& out, bool in_position) {
+  const std::size_t k = k_ - held_;  // on the plan's time line
+  if (k > last_) return false;
   std::uint32_t segment = segment_;
+  const std::uint32_t before = segment_;
+  out.path = raw_at(k, segment);
+  const auto& s = plan_.path.segments;
+  if (!in_position && segment != before && s[segment - 1].stop_at_end) {
+    // The plan has let the filters come to rest on the stop's end point: wait there.
+    segment_ = segment - 1;
+    segment = segment_;
+    out.path = s[segment].q1;
+    ++held_;
+  }
   window1_.pop_front();
-  out.path = raw_at(k_, segment);
   window1_.push_back(out.path);
   window2_.pop_front();
   window2_.push_back(mean(window1_));

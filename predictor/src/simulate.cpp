@@ -44,11 +44,22 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     sink(s);
     summary.samples = index + 1;
   };
+  auto in_position = [&] {
+    for (int k = 0; k < kin::kAxisCount; ++k) {
+      const double band = kin::is_rotary(k) ? m.interpolator.in_position_rad : m.interpolator.in_position_mm;
+      if (std::fabs(s.actual[k] - s.command[k]) > band) return false;
+    }
+    return true;
+  };
+  const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
   Interpolator ip(m, *plan);
   CommandSample c;
   std::uint32_t line = 0;
   bool rapid = false;
-  while (ip.next(c)) {
+  std::size_t held = 0, waited = 0;  // periods held in all, and of the present wait
+  while (ip.next(c, summary.samples == 0 || waited >= settle || in_position())) {
+    waited = ip.held() > held ? waited + 1 : 0;
+    held = ip.held();
     if (!plan->path.segments.empty()) {
       line = plan->path.segments[c.segment].line;
       rapid = plan->path.segments[c.segment].rapid;
@@ -57,11 +68,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   }
   // The drives still lag the last command: hold it until they settle.
   const JointVector last = s.command;
-  const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
-  for (std::size_t i = 0; i < settle; ++i) {
-    if ((s.actual - last).cwiseAbs().maxCoeff() <= options.settle_tolerance) break;
-    step(last, line, rapid, summary.samples);
-  }
+  for (std::size_t i = 0; i < settle && !in_position(); ++i) step(last, line, rapid, summary.samples);
   summary.duration_s = static_cast<double>(summary.samples - 1) * m.interpolator.period_s;
   return summary;
 }

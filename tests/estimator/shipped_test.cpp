@@ -18,7 +18,7 @@ namespace ndcomp::est {
 namespace {
 
 struct Measured {
-  double nd_max = 0, nd_rms = 0, classic_max = 0, xi = 0;
+  double nd_max = 0, nd_rms = 0, classic_max = 0, xi = 0, final_xi = 0;
   double nd_discrepancy = 0, off_curve = 0;  ///< the estimation accuracy
 };
 
@@ -39,6 +39,9 @@ Measured measure(const char* name) {
   const Estimate e = estimate(ideal, s);
   Measured out;
   out.xi = e.xi;
+  EstimateOptions whole;
+  whole.final_only = true;
+  out.final_xi = estimate(ideal, s, whole).xi;
   const ErrorStats st = error_stats(e.samples);
   out.nd_max = st.nd.max;
   out.nd_rms = st.nd.rms;
@@ -64,9 +67,11 @@ TEST(Shipped, EstimationAccuracyOnTheSPathAndTheButterfly) {
     // nd at tau never exceeds xi(tau) <= xi, and the zone is no worse than the untransformed path.
     EXPECT_LE(m.nd_max, m.xi + 1e-9) << name;
     EXPECT_LE(m.xi, m.classic_max + 1e-9) << name;
-    // Uncompensated errors of the shipped machine: some hundredths of a mm (the paper's platform
-    // gives 0.18-0.26 mm).
-    EXPECT_GT(m.nd_max, 0.01) << name;
+    // The streamed zone ends where the whole path's, solved at once, is.
+    EXPECT_NEAR(m.xi, m.final_xi, 1e-6 * m.final_xi) << name;
+    // Uncompensated errors of the shipped machine of the order of the paper's Table 2 (0.18 and
+    // 0.26 mm MAX on its platform).
+    EXPECT_GT(m.nd_max, 0.1) << name;
     EXPECT_LT(m.nd_max, 0.4) << name;
   }
 }

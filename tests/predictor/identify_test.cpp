@@ -31,7 +31,8 @@ std::string with_value(std::string text, char axis, const std::string& key, doub
   return text.replace(line, end - line, fmt::format("\n{} = {}", key, value));
 }
 
-/// The truth: the ab-table's drives with every default-fitted value moved by 5-25 %.
+/// The truth: the ab-table's drives with every default-fitted value moved by 5-25 %, and the
+/// rotary axes' velocity feed-forward, which the default leaves off, at about 60 %.
 const std::map<char, std::map<std::string, double>>& truth_values() {
   static const std::map<char, std::map<std::string, double>> v{
       {'X', {{"position_gain", 32}, {"velocity_feedforward", 0.75}, {"load_mass", 360}, {"coulomb_friction", 0.36}}},
@@ -158,11 +159,16 @@ TEST(Identify, IdentifiedModelPredictsAnotherProgram) {
   const std::string text = updated_machine_text(builtin_text("ab-table"), start, *id);
   auto fitted = kin::parse_machine("identified.toml", text);
   ASSERT_TRUE(fitted.machine) << fitted.diagnostics[0].format();
-  // A different program, with rapids and arcs the log never had.
-  const auto a = run(example("five_axis_demo"), truth), b = run(example("five_axis_demo"), *fitted.machine);
+  // A different program, with rapids and arcs the log never had. Sample by sample on the same
+  // command: the in-position waits at the stops, which depend on the drives, are left out.
+  auto no_wait = [](kin::Machine m) {
+    m.interpolator.in_position_mm = m.interpolator.in_position_rad = 1e9;
+    return m;
+  };
+  const auto a = run(example("five_axis_demo"), no_wait(truth)), b = run(example("five_axis_demo"), no_wait(*fitted.machine));
   ASSERT_EQ(a.size(), b.size());
   double sum = 0, sum_start = 0;
-  const auto s = run(example("five_axis_demo"), start);
+  const auto s = run(example("five_axis_demo"), no_wait(start));
   for (std::size_t i = 0; i < a.size(); ++i) {
     sum += (a[i].actual_pose.tip - b[i].actual_pose.tip).squaredNorm();
     sum_start += (a[i].actual_pose.tip - s[i].actual_pose.tip).squaredNorm();

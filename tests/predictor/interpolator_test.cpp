@@ -10,6 +10,7 @@
 
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
+#include "ndcomp/predictor/simulate.hpp"
 #include "test_support.hpp"
 
 namespace ndcomp::pred {
@@ -243,6 +244,41 @@ TEST(Interpolator, DwellHoldsThePosition) {
   }
   EXPECT_GE(static_cast<double>(longest) * 1e-3, 0.5);
   EXPECT_LE(static_cast<double>(longest) * 1e-3, 0.5 + 0.032 + 0.002);
+}
+
+TEST(Interpolator, ExactStopWaitsForTheDrivesInPosition) {
+  // The A axis runs without feed-forward and lags a rapid by degrees: the feed move after it
+  // starts only once every axis is within the in-position band (0.001 mm | deg by default).
+  const std::string text = "G21 G90 G94\nG00 A30\nG01 X10 F600\nM30\n";
+  auto first_feed_sample = [&](const kin::Machine& m, kin::TraceSample& before) {
+    test::Resolved r = test::run(text);
+    EXPECT_TRUE(r.ok()) << r.messages();
+    std::size_t first = 0, index = 0;
+    kin::TraceSample last;
+    auto s = simulate(r.parsed.program, r.tp(), m, [&](const kin::TraceSample& x) {
+      if (x.line == 3 && first == 0) {
+        first = index;
+        before = last;
+      }
+      last = x;
+      ++index;
+    });
+    EXPECT_TRUE(s) << (s ? "" : s.error());
+    return first;
+  };
+  const kin::Machine m = machine();
+  kin::TraceSample at_stop;
+  const std::size_t waited = first_feed_sample(m, at_stop);
+  for (int k = 0; k < kin::kAxisCount; ++k) {
+    const double band = kin::is_rotary(k) ? 0.001 * units::kRadPerDeg : 0.001;
+    EXPECT_LE(std::fabs(at_stop.actual[k] - at_stop.command[k]), band) << kin::kAxisLetters[k];
+  }
+  EXPECT_NEAR(at_stop.command[kin::kA], 30 * units::kRadPerDeg, 1e-12);
+  // Without the check the feed move starts while A still lags.
+  kin::TraceSample early;
+  const std::size_t at_once = first_feed_sample(machine_with("in_position = 1e9"), early);
+  EXPECT_GT(std::fabs(early.actual[kin::kA] - early.command[kin::kA]), 0.01 * units::kRadPerDeg);
+  EXPECT_GT(waited, at_once + 50);  // tens of ms of settling at Kp 25 1/s
 }
 
 TEST(Interpolator, RefusesWhatTheMachineCannotDo) {

@@ -304,21 +304,21 @@ TEST_F(Cli, SimulateRefusesBadInputWithoutWritingAnything) {
   };
   write("far.nc", "G21 G90\nG01 X400 F1000\n");
   write("bad.nc", "G21 G90\nG01 X1 Y F100\n");
-  write("servo.toml", [] {
-    std::string t;
-    for (const auto& [name, text] : kin::builtin_machines()) {
-      if (name == "ab-table") t = text;
-    }
-    const std::size_t at = t.find("position_gain = 35");
-    return t.replace(at, 18, "position_gain = -35");
-  }());
+  std::string servo_text;
+  for (const auto& [name, text] : kin::builtin_machines()) {
+    if (name == "ab-table") servo_text = text;
+  }
+  const std::size_t at = servo_text.find("position_gain = 35");
+  const auto servo_line = 1 + std::count(servo_text.begin(), servo_text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  write("servo.toml", servo_text.replace(at, 18, "position_gain = -35"));
   const std::string far = path("far.nc"), bad = path("bad.nc"), servo = path("servo.toml");
   for (const Case& c : {
            Case{fmt::format("simulate '{}'", far), 1,
                 "far.nc:2: error: X 400.0000 mm is outside its limits -300.0000 .. 300.0000 mm"},
            Case{fmt::format("simulate '{}'", bad), 1, "bad.nc:2:"},
            Case{fmt::format("simulate examples/s-path.nc -m '{}'", servo), 1,
-                "servo.toml:50:17: error: axes.X.servo.position_gain: must be positive [1/s], got -35"},
+                fmt::format("servo.toml:{}:17: error: axes.X.servo.position_gain: must be positive [1/s], got -35",
+                            servo_line)},
            Case{"simulate examples/s-path.nc --period 0.0015", 2, "--period 0.0015 s is not a whole multiple"},
        }) {
     const std::string& args = c.args;
@@ -450,12 +450,15 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
     return test::slurp(path("typescript"));
   };
   const std::string args = fmt::format("estimate '{}' --program examples/s-path.nc -o '{}'", path("t.csv"), path("e.csv"));
+  // The samples the estimate sees: the trace's rows less its rapid ones.
+  std::size_t n = 0;
+  for (const std::string& row : lines_of(test::slurp(path("t.csv")))) n += row.find(",0,") != std::string::npos ? 1 : 0;
   std::string shown = on_terminal(args);
-  EXPECT_NE(shown.find("\restimate: 0 of 16335 samples\033[K"), std::string::npos) << shown;
-  EXPECT_NE(shown.find("\r\033[K" + path("t.csv") + ": 16335 samples against"), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\restimate: 0 of {} samples\033[K", n)), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\r\033[K{}: {} samples against", path("t.csv"), n)), std::string::npos) << shown;
   shown = on_terminal(args + " --quiet");
   EXPECT_EQ(shown.find("estimate: "), std::string::npos) << shown;
-  EXPECT_NE(shown.find("16335 samples against"), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("{} samples against", n)), std::string::npos) << shown;
   shown = on_terminal(fmt::format("simulate examples/s-path.nc --quiet -o '{}'", path("u.csv")));
   EXPECT_EQ(shown.find("simulate: "), std::string::npos) << shown;
   EXPECT_EQ(shown.find("samples of 1 ms"), std::string::npos) << shown;
@@ -477,12 +480,27 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   EXPECT_LT(j["iterations"][best]["nd_max_mm"].get<double>(), 0.5 * j["iterations"][0]["nd_max_mm"].get<double>());
   // The corrected program: the header comment, then the original blocks with coordinates changed.
   const auto a = lines_of(test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc"));
-  const auto b = lines_of(test::slurp(path("c.nc")));
-  ASSERT_EQ(b.size(), a.size() + 1);
+  auto b = lines_of(test::slurp(path("c.nc")));
   EXPECT_EQ(b[1].substr(0, 26), "(ndcomp 0.1.0 compensate: ");
+  b.erase(b.begin() + 1);
+  // Inserted blocks are marked, moves like their neighbours, and as many as the summary says.
+  const std::size_t inserted = j["inserted"];
+  EXPECT_GT(inserted, 0u);
+  std::size_t marked = 0;
+  for (auto it = b.begin(); it != b.end();) {
+    if (it->find("(ndcomp: inserted)") == std::string::npos) {
+      ++it;
+      continue;
+    }
+    EXPECT_EQ(it->substr(0, 5), "G01 X") << *it;
+    ++marked;
+    it = b.erase(it);
+  }
+  EXPECT_EQ(marked, inserted);
+  ASSERT_EQ(b.size(), a.size());
   std::size_t changed = 0;
   for (std::size_t k = 1; k < a.size(); ++k) {
-    if (a[k] == b[k + 1]) continue;
+    if (a[k] == b[k]) continue;
     ++changed;
     EXPECT_TRUE(a[k].find("G01 ") != std::string::npos || a[k].find("G00 ") != std::string::npos) << a[k];
   }

@@ -26,6 +26,10 @@ struct CompensateOptions {
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
   double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a worse one)
   double cap_mm = 2.0;         ///< largest total correction of one point
+  /// A point is inserted inside a move where the error between its nodes strays from a straight
+  /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
+  double insert_tolerance_mm = 0.001;
+  double insert_spacing_mm = 0.02;
 };
 
 /// Figures of one prediction (iteration 0: the original program).
@@ -35,6 +39,7 @@ struct Iteration {
   double form_error_mm = 0;      ///< 2 xi of the whole path
   double largest_correction_mm = 0;
   std::size_t capped = 0;        ///< points held at the cap
+  std::size_t inserted = 0;      ///< points inserted so far
 };
 
 struct Compensation {
@@ -42,7 +47,8 @@ struct Compensation {
   emit::ProgramEdit edit;            ///< the corrected words
   std::vector<Iteration> iterations;
   std::size_t best = 0;              ///< the iteration whose corrections are kept
-  std::size_t points = 0;            ///< block end points corrected
+  std::size_t points = 0;            ///< points corrected (inserted ones included)
+  std::size_t inserted = 0;          ///< blocks inserted
 };
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach or an

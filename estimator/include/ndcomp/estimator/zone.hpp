@@ -91,6 +91,9 @@ class MinimumZone {
   void solve(int rounds);
   void least_squares(const std::vector<std::size_t>& set, std::array<double, 6>& x);
   void minimax(const std::vector<std::size_t>& set, std::array<double, 6>& x, double& z);
+  /// The largest on-branch distance of the set's samples under o, their feet into `feet` (the
+  /// samples untouched).
+  double worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
   [[nodiscard]] RigidTransform from(const double* x) const;
   [[nodiscard]] bool within_bound(const std::array<double, 6>& x) const;
   /// Consecutive samples, for bounding many at once: the largest reference distance and a

@@ -73,6 +73,10 @@ struct InterpolatorSettings {
   double jerk_filter_s = 0.016;
   /// Junctions whose direction of motion turns by more than this stop exactly [rad].
   double corner_angle_rad = 0.17453292519943295;  // 10 deg
+  /// In-position band of an exact stop: the next block starts once every axis is this close
+  /// to its command [mm on linear axes; the same number in deg on rotary ones, kept in rad].
+  double in_position_mm = 0.001;
+  double in_position_rad = 0.001 * 0.017453292519943295;
 };
 
 /// The tool axis as w = M0 Rot(u1, f1) Rot(u2, f2) v, where the angles f are the two rotary

@@ -43,15 +43,18 @@ struct CommandSample {
 class Interpolator {
  public:
   Interpolator(const kin::Machine& m, const Plan& plan);
-  /// The next sample; false when the motion is over.
-  bool next(CommandSample& out);
-  [[nodiscard]] std::size_t sample_count() const;  ///< how many next() gives in all
+  /// The next sample; false when the motion is over. `in_position`: whether the drives have
+  /// reached the last command (within the machine's in-position band). At an exact stop the
+  /// command rests on the end point until they have, as a controller's in-position check
+  /// holds the next block.
+  bool next(CommandSample& out, bool in_position = true);
+  [[nodiscard]] std::size_t held() const { return held_; }  ///< periods spent waiting so far
 
  private:
   JointVector raw_at(std::size_t k, std::uint32_t& segment);
   const kin::Machine& machine_;
   const Plan& plan_;
-  std::size_t k_ = 0, last_ = 0;
+  std::size_t k_ = 0, last_ = 0, held_ = 0;
   std::uint32_t segment_ = 0;
   std::deque<JointVector> window1_, window2_;
   std::deque<std::uint32_t> segments_;

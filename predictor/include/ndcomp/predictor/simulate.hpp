@@ -23,9 +23,8 @@ struct SimulationSummary {
 };
 
 struct SimulateOptions {
-  /// After the command has come to rest, keep simulating until every axis is within this of
-  /// its command [mm | rad], at most `max_settle_s`.
-  double settle_tolerance = 1e-4;
+  /// The longest wait for the drives at an exact stop and at the end of the program, for the
+  /// machine's in-position band [s].
   double max_settle_s = 1.0;
 };
 
