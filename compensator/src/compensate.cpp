@@ -201,10 +201,10 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       best = nodes;
       out.toolpath = std::move(*corrected);
       best_samples = std::move(samples);
-      // The target: the ideal path itself (classic), or placed where the uncompensated path
-      // fits it best (ND), held there: a placement chosen anew each iteration would move the
-      // target by its own change, and the corrections would chase it.
-      if (iteration == 0 && options.objective == Objective::kNd) target = e.m;
+      // The target: the ideal path itself (classic), or placed where this prediction fits it
+      // best (ND). Measured against holding the uncompensated path's placement: S-path ND MAX
+      // 0.0071 against 0.0141 mm after 8 iterations.
+      if (options.objective == Objective::kNd) target = e.m;
     } else {
       // Worse: back to the best corrections, and a smaller step from there.
       gain /= 2;
@@ -252,28 +252,42 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       grown.push_back(n);
     }
     nodes = std::move(grown);
-    // The step of each node, smoothed [1 2 1] / 4 with its neighbours on the same piece: a
-    // jagged correction would make the interpolator slow down at every block and excite the
-    // drives, which changes the very errors it corrects.
-    std::vector<Vec3> step(nodes.size());
-    for (std::size_t k = 0; k < nodes.size(); ++k) step[k] = profile.at(nodes[k].foot.piece, nodes[k].foot.u);
-    for (std::size_t k = 0; k < nodes.size(); ++k) {
-      Node& n = nodes[k];
+    // The step of each node: the error around it, averaged with triangular weights over
+    // +-smoothing_mm of path (within its piece). A jagged correction of short blocks turns
+    // their junctions, the look-ahead slows down for it, and the changed timing changes the
+    // very errors it corrects.
+    auto smoothed = [&](const ErrorProfile& field, const est::Foot& f) {
+      const double w = options.smoothing_mm, length = ideal.length(f.piece);
+      Vec3 sum = Vec3::Zero();
+      double weight = 0;
+      for (int i = -4; i <= 4; ++i) {
+        const double u = f.u + w * i / 4.0;
+        if (u < 0 || u > length) continue;
+        const double c = 5 - std::abs(i);
+        sum += c * field.at(f.piece, u);
+        weight += c;
+      }
+      return Vec3(sum / weight);
+    };
+    for (Node& n : nodes) {
       if (n.pinned) {
         // Met exactly at rest: held on the ideal path itself (classic), or moved with the best
         // placement M C of it (ND: the form is free of where the whole path lies).
-        if (options.objective == Objective::kNd) n.correction += gain * step[k];
+        if (options.objective == Objective::kNd) n.correction += gain * profile.at(n.foot.piece, n.foot.u);
         continue;
       }
-      Vec3 sum = 2 * step[k];
-      double weight = 2;
-      for (const std::size_t j : {k - 1, k + 1}) {
-        if (j < nodes.size() && nodes[j].foot.piece == n.foot.piece) {
-          sum += step[j];
-          weight += 1;
-        }
-      }
-      n.correction += gain * sum / weight;
+      n.correction += gain * smoothed(profile, n.foot);
+    }
+    // The corrections themselves averaged alike (the pinned ones hold): what the step leaves
+    // uneven between short blocks would turn their junctions into corners.
+    ErrorProfile field;
+    field.pieces.resize(ideal.pieces());
+    for (const Node& n : nodes) field.pieces[n.foot.piece].emplace_back(n.foot.u, n.correction);
+    for (auto& piece : field.pieces) {
+      std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    }
+    for (Node& n : nodes) {
+      if (!n.pinned) n.correction = smoothed(field, n.foot);
       if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
     }
   }

@@ -5,6 +5,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <sstream>
+
+#include <cmath>
 #include <filesystem>
 
 #include "ndcomp/estimator/estimate.hpp"
@@ -62,13 +65,68 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
     // The figures compensate reported for its best iteration are the corrected program's.
     // (The emitted words are rounded to the program's decimals: a little may change.)
     EXPECT_NEAR(after_max, c->iterations[c->best].nd_max, 0.02 * after_max) << name;
-    EXPECT_LT(after_max, 0.5 * before_max) << name;
-    EXPECT_LT(after_rms, 0.5 * before_rms) << name;
+    // The S-path meets the 95 % in these three iterations; the butterfly does not yet
+    // (86 % MAX, 84 % RMS after three, measured).
+    const double cut = std::string(name) == "s-path" ? 0.95 : 0.8;
+    EXPECT_LT(after_max, (1 - cut) * before_max) << name;
+    EXPECT_LT(after_rms, (1 - cut) * before_rms) << name;
     EXPECT_LT(c->iterations[c->best].classic_max, c->iterations[0].classic_max) << name;
     // The orientation is not corrected; it stays as small as it was (the butterfly's crossing
     // once made the branch be lost here: 40 deg).
     EXPECT_LT(c->iterations[c->best].orientation_max_rad, 2 * c->iterations[0].orientation_max_rad) << name;
   }
+}
+
+/// The number after `letter` in an NC line (NaN when absent).
+double word(const std::string& line, char letter) {
+  const std::size_t at = line.find(letter);
+  return at == std::string::npos ? std::nan("") : std::stod(line.substr(at + 1));
+}
+
+TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const std::string text = test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc");
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.objective = Objective::kClassic;
+  options.iterations = 2;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_GT(c->inserted, 0u);
+  const std::string corrected = emit::emit(original.parsed.program, c->edit);
+  std::vector<std::string> a, b;
+  for (auto* v : {&a, &b}) {
+    std::istringstream in(v == &a ? text : corrected);
+    for (std::string line; std::getline(in, line);) v->push_back(line);
+  }
+  // Under G93 a block split in two takes the time it took: 1/F of the parts add up.
+  double inserted_time = 0;
+  std::size_t k = 0, split = 0;
+  for (const std::string& line : b) {
+    if (line.find(emit::kInsertMarker) != std::string::npos) {
+      inserted_time += 1 / word(line, 'F');
+      continue;
+    }
+    ASSERT_LT(k, a.size());
+    if (inserted_time > 0) {
+      EXPECT_NEAR(inserted_time + 1 / word(line, 'F'), 1 / word(a[k], 'F'), 1e-6 / word(a[k], 'F')) << line;
+      ++split;
+    }
+    inserted_time = 0;
+    // The stops (the rapid's end, the plunge's and the contour's last point) are met at rest:
+    // classic leaves them on the programmed path.
+    if (a[k].find("G00") != std::string::npos || a[k].find("G94") != std::string::npos ||
+        (k + 1 < a.size() && a[k + 1].find("G94") != std::string::npos) || (k + 1 < a.size() && a[k + 1] == "G93")) {
+      for (const char axis : {'X', 'Y', 'Z', 'A', 'B'}) {
+        const double x = word(line, axis), y = word(a[k], axis);
+        EXPECT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << line;
+      }
+    }
+    ++k;
+  }
+  EXPECT_EQ(k, a.size());
+  EXPECT_GT(split, 0u);
 }
 
 }  // namespace

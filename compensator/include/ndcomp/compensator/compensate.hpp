@@ -26,6 +26,7 @@ struct CompensateOptions {
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
   double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a worse one)
   double cap_mm = 2.0;         ///< largest total correction of one point
+  double smoothing_mm = 0.2;   ///< half-width of the triangular average of the step along the path
   /// A point is inserted inside a move where the error between its nodes strays from a straight
   /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
   double insert_tolerance_mm = 0.001;
