@@ -16,3 +16,4 @@ cmp "$out/s-path.nc" examples/s-path.nc && echo "testpiece: $out/s-path.nc is th
 cmp "$out/s-path.nc" "$out/roundtrip.nc" && echo "round trip: re-emitted byte-identical"
 "$ndcomp" simulate "$out/s-path.nc" -o "$out/trace.csv"
 "$ndcomp" estimate "$out/trace.csv" --program "$out/s-path.nc" -o "$out/errors.csv"
+"$ndcomp" compensate "$out/s-path.nc" -o "$out/s-path-compensated.nc"
