@@ -75,11 +75,11 @@ Runner add_compensate_command(CLI::App& app) {
     j["machine"] = machine->name;
     j["objective"] = o->objective;
     j["points"] = c->points;
-    j["inserted"] = c->inserted;
+    j["inserted"] = c->iterations[c->best].inserted;
     j["best"] = c->best;
     j["iterations"] = nlohmann::ordered_json::array();
     std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
-                                    o->program, c->points, c->inserted, machine->name, o->objective);
+                                    o->program, c->points, c->iterations[c->best].inserted, machine->name, o->objective);
     table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>8}\n", "iter", "ND MAX", "ND RMS",
                          "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "inserted");
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {

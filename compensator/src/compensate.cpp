@@ -29,9 +29,22 @@ struct Node {
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
 };
 
-/// The errors along each piece of the ideal path, by curve parameter, for attribution.
+/// A vector field along each piece of the ideal path, by curve parameter: the errors for
+/// attribution, or the corrections for their averaging.
 struct ErrorProfile {
   std::vector<std::vector<std::pair<double, Vec3>>> pieces;
+
+  /// From (foot, value) pairs in any order.
+  template <class Range, class Get>
+  ErrorProfile(std::size_t piece_count, const Range& range, Get get) : pieces(piece_count) {
+    for (const auto& x : range) {
+      const auto [foot, value] = get(x);
+      pieces[foot.piece].emplace_back(foot.u, value);
+    }
+    for (auto& piece : pieces) {
+      std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    }
+  }
 
   /// The error where the tool passes parameter u of a piece (linear between the samples
   /// around it); zero where no sample passed.
@@ -45,6 +58,21 @@ struct ErrorProfile {
     const auto& [u0, e0] = *(it - 1);
     const double w = u1 > u0 ? (u - u0) / (u1 - u0) : 0.0;
     return e0 + w * (e1 - e0);
+  }
+
+  /// Averaged with triangular weights over +-half_width around f (within its piece).
+  [[nodiscard]] Vec3 smoothed(const est::IdealPath& ideal, const est::Foot& f, double half_width) const {
+    const double length = ideal.length(f.piece);
+    Vec3 sum = Vec3::Zero();
+    double weight = 0;
+    for (int i = -4; i <= 4; ++i) {
+      const double u = f.u + half_width * i / 4.0;
+      if (u < 0 || u > length) continue;
+      const double c = 5 - std::abs(i);
+      sum += c * at(f.piece, u);
+      weight += c;
+    }
+    return sum / weight;
   }
 
   /// Where the error between two nodes of a piece strays farthest from the straight line
@@ -69,7 +97,6 @@ bool unsupported_units(const nc::Program& program) {
   }
   return false;
 }
-
 
 /// The node at `fraction` of a move's segment, on the programmed path.
 Node node_on(const kin::Machine& m, const est::IdealPath& ideal, const pred::Segment& g, double fraction) {
@@ -140,10 +167,12 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     single_move[i] = b > 0 && (i == 0 || tp.moves[i - 1].block != b) && (i + 1 == tp.moves.size() || tp.moves[i + 1].block != b);
   }
   auto where = [&](const Node& n) { return fmt::format("{}:{}", program.file, program.blocks[tp.moves[n.move].block].line); };
-  // The program with the present corrections: each move with nodes inside it split at them.
-  auto corrected_toolpath = [&]() -> Expected<nc::Toolpath> {
+  // The program with the present corrections: each move with nodes inside it split at them;
+  // `at` gets the index of each node's move in it.
+  auto corrected_toolpath = [&](std::vector<std::size_t>& at) -> Expected<nc::Toolpath> {
     nc::Toolpath out = tp;
     out.moves.clear();
+    at.clear();
     std::size_t k = 0;
     for (std::size_t i = 0; i < tp.moves.size(); ++i) {
       double from = 0;
@@ -154,6 +183,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         mv.end = *end;
         if (mv.feed_mode == nc::FeedMode::kInverseTime) mv.feed /= nodes[k].fraction - from;  // same time
         from = nodes[k].fraction;
+        at.push_back(out.moves.size());
         out.moves.push_back(mv);
       }
       if (from == 0) out.moves.push_back(tp.moves[i]);
@@ -167,8 +197,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   double gain = options.gain;
   est::ToolSamples best_samples;
   est::RigidTransform target;  // identity
+  std::vector<std::size_t> at, best_at;
   for (int iteration = 0; iteration <= options.iterations; ++iteration) {
-    auto corrected = corrected_toolpath();
+    auto corrected = corrected_toolpath(at);
     if (!corrected) return Error{corrected.error()};
     // Predict it and measure against the original ideal path.
     est::ToolSamples samples;
@@ -199,6 +230,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       best_objective = objective;
       out.best = out.iterations.size() - 1;
       best = nodes;
+      best_at = at;
       out.toolpath = std::move(*corrected);
       best_samples = std::move(samples);
       // The target: the ideal path itself (classic), or placed where this prediction fits it
@@ -215,14 +247,8 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
 
     // Each node moves against the error found where the predicted tool passes it: towards
     // M C (ND) or towards C itself (classic).
-    ErrorProfile profile;
-    profile.pieces.resize(ideal.pieces());
-    for (const est::Deviation& d : est::deviations(ideal, best_samples.actual, target)) {
-      profile.pieces[d.foot.piece].emplace_back(d.foot.u, d.e);
-    }
-    for (auto& piece : profile.pieces) {
-      std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    }
+    const ErrorProfile profile(ideal.pieces(), est::deviations(ideal, best_samples.actual, target),
+                               [](const est::Deviation& d) { return std::pair{d.foot, d.e}; });
     // Where the error between two nodes of one move bends away from the straight line between
     // its values at them by more than the tolerance, a node is inserted where it strays most:
     // nodes at the block ends alone cannot follow it (the start from rest after a stop).
@@ -231,7 +257,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       const Node& n = nodes[k];
       const pred::Segment& g = *segment_of[n.move];
       // The node the move piece starts from: the one before in the same move, or the end of
-      // the move before (none after a rapid or an arc: those start from their programmed end).
+      // the move before (none after an arc or a dwell: the piece starts at its programmed start).
       const Node* prev = k > 0 && (nodes[k - 1].move == n.move || nodes[k - 1].move + 1 == n.move) ? &nodes[k - 1] : nullptr;
       const double from = prev && prev->move == n.move ? prev->fraction : 0.0;
       const est::Foot start = prev ? prev->foot : ideal.foot(kin::forward(m, g.q0).tip);
@@ -252,23 +278,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       grown.push_back(n);
     }
     nodes = std::move(grown);
-    // The step of each node: the error around it, averaged with triangular weights over
-    // +-smoothing_mm of path (within its piece). A jagged correction of short blocks turns
-    // their junctions, the look-ahead slows down for it, and the changed timing changes the
-    // very errors it corrects.
-    auto smoothed = [&](const ErrorProfile& field, const est::Foot& f) {
-      const double w = options.smoothing_mm, length = ideal.length(f.piece);
-      Vec3 sum = Vec3::Zero();
-      double weight = 0;
-      for (int i = -4; i <= 4; ++i) {
-        const double u = f.u + w * i / 4.0;
-        if (u < 0 || u > length) continue;
-        const double c = 5 - std::abs(i);
-        sum += c * field.at(f.piece, u);
-        weight += c;
-      }
-      return Vec3(sum / weight);
-    };
+    // The step of each node: the error around it, averaged over +-smoothing_mm of path. A
+    // jagged correction of short blocks turns their junctions, the look-ahead slows down for
+    // it, and the changed timing changes the very errors it corrects.
     for (Node& n : nodes) {
       if (n.pinned) {
         // Met exactly at rest: held on the ideal path itself (classic), or moved with the best
@@ -276,47 +288,34 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         if (options.objective == Objective::kNd) n.correction += gain * profile.at(n.foot.piece, n.foot.u);
         continue;
       }
-      n.correction += gain * smoothed(profile, n.foot);
+      n.correction += gain * profile.smoothed(ideal, n.foot, options.smoothing_mm);
     }
     // The corrections themselves averaged alike (the pinned ones hold): what the step leaves
     // uneven between short blocks would turn their junctions into corners.
-    ErrorProfile field;
-    field.pieces.resize(ideal.pieces());
-    for (const Node& n : nodes) field.pieces[n.foot.piece].emplace_back(n.foot.u, n.correction);
-    for (auto& piece : field.pieces) {
-      std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    }
+    const ErrorProfile field(ideal.pieces(), nodes, [](const Node& n) { return std::pair{n.foot, n.correction}; });
     for (Node& n : nodes) {
-      if (!n.pinned) n.correction = smoothed(field, n.foot);
+      if (!n.pinned) n.correction = field.smoothed(ideal, n.foot, options.smoothing_mm);
       if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
     }
   }
-  // The corrected words: X Y Z of every corrected end point (and F under G93 where a move was
-  // split), and a block before it for each node inserted inside it.
-  for (std::size_t k = 0; k < best.size();) {
-    const std::size_t move = best[k].move;
-    const nc::Move& mv = tp.moves[move];
-    double from = 0;
-    for (; k < best.size() && best[k].move == move; ++k) {
-      const Node& n = best[k];
-      auto end = corrected_end(m, tp, mv, n);
-      if (!end) return Error{end.error()};  // not seen: the same ends were predicted above
-      std::vector<emit::WordValue> values;
-      for (int a = 0; a < kin::kAxisCount; ++a) {
-        if (a >= 3 && (n.fraction >= 1 || !m.has_axis[a])) continue;
-        const double v = (*end)[static_cast<std::size_t>(a)];
-        values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
-      }
-      if (mv.feed_mode == nc::FeedMode::kInverseTime && (n.fraction < 1 || from > 0)) {
-        values.push_back({'F', 60 * mv.feed / (n.fraction - from)});
-      }
-      from = n.fraction;
-      if (n.fraction < 1) {
-        ++out.inserted;
-        out.edit.insert_after(mv.block - 1, mv.block, values);
-      } else if (!n.correction.isZero() || values.size() > 3) {
-        for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
-      }
+  // The corrected words, from the moves predicted: X Y Z of every corrected end point (and F
+  // under G93 where a move was split), and a block before it for each node inserted inside it.
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    const Node& n = best[k];
+    const nc::Move& mv = tp.moves[n.move];
+    const nc::Move& corrected = out.toolpath.moves[best_at[k]];
+    const bool split = n.fraction < 1 || (k > 0 && best[k - 1].move == n.move);
+    std::vector<emit::WordValue> values;
+    for (int a = 0; a < kin::kAxisCount; ++a) {
+      if (a >= 3 && (n.fraction >= 1 || !m.has_axis[a])) continue;
+      const double v = corrected.end[static_cast<std::size_t>(a)];
+      values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
+    }
+    if (split && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', 60 * corrected.feed});
+    if (n.fraction < 1) {
+      out.edit.insert_after(mv.block - 1, mv.block, values);
+    } else if (!n.correction.isZero() || split) {
+      for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
     }
   }
   for (const Node& n : best) out.points += n.pinned ? 0 : 1;

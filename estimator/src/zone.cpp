@@ -338,11 +338,15 @@ void MinimumZone::minimax(const std::vector<std::size_t>& set, std::array<double
     const double rho = (f - f_next) / (f - predicted);
     if (rho > 0) {
       x = next;
-      for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet_next[k];
+      take_feet(set, feet_next);
     }
     radius = rho > 0.75 ? 2 * radius : (rho < 0.25 ? radius / 4 : radius);
   }
   z = worst(x, feet_next);
+}
+
+void MinimumZone::take_feet(const std::vector<std::size_t>& set, const std::vector<Foot>& feet) {
+  for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
 }
 
 double MinimumZone::worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const {
@@ -390,7 +394,7 @@ void MinimumZone::least_squares(const std::vector<std::size_t>& set, std::array<
     if (next_cost < cost) {
       x = next;
       cost = next_cost;
-      for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
+      take_feet(set, feet);
       damping = std::max(1e-9, damping / 10);
     } else {
       damping *= 10;

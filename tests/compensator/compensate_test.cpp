@@ -93,7 +93,7 @@ TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
   options.iterations = 2;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
-  ASSERT_GT(c->inserted, 0u);
+  ASSERT_GT(c->iterations[c->best].inserted, 0u);
   const std::string corrected = emit::emit(original.parsed.program, c->edit);
   std::vector<std::string> a, b;
   for (auto* v : {&a, &b}) {

@@ -452,7 +452,10 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   const std::string args = fmt::format("estimate '{}' --program examples/s-path.nc -o '{}'", path("t.csv"), path("e.csv"));
   // The samples the estimate sees: the trace's rows less its rapid ones.
   std::size_t n = 0;
-  for (const std::string& row : lines_of(test::slurp(path("t.csv")))) n += row.find(",0,") != std::string::npos ? 1 : 0;
+  for (const std::string& row : lines_of(test::slurp(path("t.csv")))) {
+    const std::size_t a = row.find(','), b = row.find(',', a + 1);  // t,block,rapid,...
+    n += row.compare(b + 1, 2, "0,") == 0 ? 1 : 0;
+  }
   std::string shown = on_terminal(args);
   EXPECT_NE(shown.find(fmt::format("\restimate: 0 of {} samples\033[K", n)), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("\r\033[K{}: {} samples against", path("t.csv"), n)), std::string::npos) << shown;

@@ -48,8 +48,7 @@ struct Compensation {
   emit::ProgramEdit edit;            ///< the corrected words
   std::vector<Iteration> iterations;
   std::size_t best = 0;              ///< the iteration whose corrections are kept
-  std::size_t points = 0;            ///< points corrected (inserted ones included)
-  std::size_t inserted = 0;          ///< blocks inserted
+  std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
 };
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach or an

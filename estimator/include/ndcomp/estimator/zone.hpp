@@ -94,6 +94,8 @@ class MinimumZone {
   /// The largest on-branch distance of the set's samples under o, their feet into `feet` (the
   /// samples untouched).
   double worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
+  /// The feet of an accepted trial point become the set's samples' feet.
+  void take_feet(const std::vector<std::size_t>& set, const std::vector<Foot>& feet);
   [[nodiscard]] RigidTransform from(const double* x) const;
   [[nodiscard]] bool within_bound(const std::array<double, 6>& x) const;
   /// Consecutive samples, for bounding many at once: the largest reference distance and a
