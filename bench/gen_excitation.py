@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes an identification program for the ab-table (about 68 s of motion): every axis back and
+"""Writes an identification program for the ab-table (about 58 s of motion on the shipped ab-table, waits in position included): every axis back and
 forth at slow to fast feeds with short reversals, then all axes together."""
 import sys
 
@@ -8,7 +8,7 @@ def main():
     out.write("G21 G90 G94 G17\nG00 X0 Y0 Z0 A0 B0\n")
     for axis in "XYZAB":
         amplitude = 30.0 if axis in "AB" else 40.0
-        for feed in (1000, 4000, 12000):
+        for feed in (2000, 5000, 12000):
             out.write(f"G01 {axis}{amplitude:.3f} F{feed}\nG01 {axis}{-amplitude:.3f}\n")
             out.write(f"G01 {axis}{-amplitude + 2:.3f}\nG01 {axis}{-amplitude:.3f}\n")
         out.write(f"G01 {axis}0 F6000\n")

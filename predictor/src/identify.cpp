@@ -24,6 +24,10 @@ double residual_scale(bool rotary) { return rotary ? 1e6 : 1e3; }
 struct AxisProblem {
   const std::vector<double>* command;
   const std::vector<double>* actual;
+  /// The sample before the command first moves: the samples ahead of it are the drive at rest,
+  /// which no parameter changes, so the fit leaves them out (an axis moving late in a long log
+  /// would otherwise pay for simulating its standstill).
+  std::size_t first = 0;
   kin::InterpolatorSettings settings;
   bool rotary = false;
   DriveParameters start;
@@ -42,11 +46,13 @@ struct AxisProblem {
     return p;
   }
 
-  /// The drive run on the first `count` samples of the logged command; residuals = simulated -
-  /// logged actual position.
+  [[nodiscard]] std::size_t size() const { return command->size() - first; }
+
+  /// The drive run on the first `count` samples from `first` of the logged command; residuals =
+  /// simulated - logged actual position.
   void residuals(const DriveParameters& p, double* r, std::size_t count) const {
-    const std::vector<double>& c = *command;
-    const std::vector<double>& a = *actual;
+    const double* c = command->data() + first;
+    const double* a = actual->data() + first;
     AxisServo servo(p, settings, c[0], rotary);
     const double s = residual_scale(rotary);
     for (std::size_t j = 0; j < count; ++j) r[j] = (servo.follow(c[j]) - a[j]) * s;
@@ -98,6 +104,19 @@ Solved solve(const AxisProblem& problem, std::size_t count, std::vector<double>&
   return {summary.final_cost, static_cast<int>(summary.iterations.size())};
 }
 
+/// Number of samples from `first` over which the command covers `share` of its whole travel.
+std::size_t travel_share(const AxisProblem& problem, double share) {
+  const std::vector<double>& c = *problem.command;
+  double total = 0;
+  for (std::size_t j = problem.first + 1; j < c.size(); ++j) total += std::fabs(c[j] - c[j - 1]);
+  double sum = 0;
+  for (std::size_t j = problem.first + 1; j < c.size(); ++j) {
+    sum += std::fabs(c[j] - c[j - 1]);
+    if (sum >= share * total) return j + 1 - problem.first;
+  }
+  return problem.size();
+}
+
 double rms(const std::vector<double>& r, double scale) {
   double sum = 0;
   for (double v : r) sum += v * v;
@@ -105,7 +124,7 @@ double rms(const std::vector<double>& r, double scale) {
 }
 
 AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int axis) {
-  const std::size_t n = problem.command->size(), p = problem.keys.size();
+  const std::size_t n = problem.size(), p = problem.keys.size();
   std::vector<double> lo(p), hi(p), x0(p);
   for (std::size_t i = 0; i < p; ++i) {
     const ParameterRange range = *parameter_range(problem.keys[i], problem.rotary);
@@ -119,12 +138,13 @@ AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int
   fit.axis = axis;
   fit.rms_start = rms(r, residual_scale(problem.rotary));
 
-  // Several starts, each a short fit on the log's first fifth (at least 3000 samples); the best
-  // one is then fitted on the whole log.
+  // Several starts, each a short fit on the log's first part that holds a fifth of the axis'
+  // travel (at least 3000 samples: an axis that moves late in the log needs its motion in there);
+  // the best one is then fitted on the whole log.
   std::vector<double> best = x0;
   const int starts = std::clamp(options.starts, 1, 5);
   if (starts > 1) {
-    const std::size_t prefix = std::max(n / 5, std::min<std::size_t>(n, 3000));
+    const std::size_t prefix = std::max(travel_share(problem, 0.2), std::min<std::size_t>(n, 3000));
     double best_cost = std::numeric_limits<double>::infinity();
     static constexpr double kStartFactors[] = {1.0, 0.5, 2.0, 0.75, 1.5};
     for (int s = 0; s < starts; ++s) {
@@ -249,7 +269,10 @@ Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log,
     auto start = drive_parameters(m, k);
     if (!start) return Error{start.error()};
     if (!*start) continue;  // an ideal axis has nothing to fit
-    AxisProblem a{&log.command[k], &log.actual[k], settings, kin::is_rotary(k), **start, {}, {}, 0};
+    const std::vector<double>& c = log.command[k];
+    const auto moves = std::find_if(c.begin(), c.end(), [&](double v) { return v != c.front(); });
+    const auto first = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, moves - c.begin() - 1));
+    AxisProblem a{&c, &log.actual[k], first, settings, kin::is_rotary(k), **start, {}, {}, 0};
     for (const std::string_view key : keys) {
       const auto range = parameter_range(key, a.rotary);
       if (!range) continue;  // e.g. load_mass on a rotary axis

@@ -143,12 +143,17 @@ void scan(const kin::Machine& m, const Plan& plan,
   }
 }
 
-/// Over the limit by more than the round-off of an n-th difference of positions of size
-/// `scale` over n periods t.
+/// Round-off of an n-th difference of positions of size `scale` over n periods t (a product,
+/// not std::pow: this runs for every axis at every period).
+double difference_roundoff(int n, double scale, double t) {
+  double tn = t;
+  for (int i = 1; i < n; ++i) tn *= t;
+  return 4 * std::numeric_limits<double>::epsilon() * std::ldexp(scale, n) / tn;
+}
+
+/// Over the limit by more than the round-off of the difference.
 bool exceeds(double value, double limit, int n, double scale, double t) {
-  const double roundoff = 4 * std::numeric_limits<double>::epsilon() * std::ldexp(scale, n) /
-                          std::pow(t, n);
-  return std::fabs(value) > limit * (1 + 1e-9) + roundoff;
+  return std::fabs(value) > limit * (1 + 1e-9) + difference_roundoff(n, scale, t);
 }
 
 }  // namespace
@@ -260,10 +265,7 @@ CommandExtremes command_extremes(const kin::Machine& m, const Plan& plan) {
   const double t = plan.period_s;
   scan(m, plan, [&](std::size_t, int k, double v, double a, double j, double scale) {
     // Less the round-off of the differences, which is no motion of the machine.
-    auto net = [&](double x, int n) {
-      return std::max(0.0, std::fabs(x) - 4 * std::numeric_limits<double>::epsilon() *
-                                              std::ldexp(scale, n) / std::pow(t, n));
-    };
+    auto net = [&](double x, int n) { return std::max(0.0, std::fabs(x) - difference_roundoff(n, scale, t)); };
     e.velocity[k] = std::max(e.velocity[k], net(v, 1));
     e.acceleration[k] = std::max(e.acceleration[k], net(a, 2));
     e.jerk[k] = std::max(e.jerk[k], net(j, 3));

@@ -151,6 +151,47 @@ TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
   }
 }
 
+TEST(Identify, AxisThatMovesLateInTheLogIsFittedToo) {
+  // X sweeps for most of the log, B only at its end: the starts must be tried on B's motion,
+  // not on the log's first seconds where B stands still.
+  std::string program = "G21 G90 G94 G17\nG00 X0 Y0 Z0 A0 B0\n";
+  for (const char axis : {'X', 'Y', 'Z', 'A', 'B'}) {
+    const double amplitude = axis == 'A' || axis == 'B' ? 30.0 : 40.0;
+    for (const double feed : {2000.0, 5000.0, 12000.0}) {
+      program += fmt::format("G01 {0}{1:.3f} F{2:.0f}\nG01 {0}{3:.3f}\nG01 {0}{4:.3f}\nG01 {0}{3:.3f}\n",
+                             axis, amplitude, feed, -amplitude, -amplitude + 2);
+    }
+    program += fmt::format("G01 {}0 F6000\n", axis);
+  }
+  program += "M30\n";
+  // The truth: B's position gain +8 %, its friction +20 %.
+  std::string text = builtin_text("ab-table");
+  for (const auto& [key, value] : std::map<std::string, double>{
+           {"position_gain", 27}, {"coulomb_friction", 0.36}, {"static_friction", 0.432}}) {
+    text = with_value(text, 'B', key, value);
+  }
+  const kin::Machine truth = *kin::parse_machine("truth.toml", text).machine;
+  const std::map<std::string, double> want_values{
+      {"position_gain", 27}, {"velocity_feedforward", 0}, {"load_inertia", 2}, {"coulomb_friction", 0.36}};
+  std::vector<kin::TraceSample> samples = run(program, truth);
+  ASSERT_GT(samples.size(), 57001u);
+  samples.resize(57001);  // the log stops in B's sweeps, which are its last 10 s
+  kin::Trace log = noisy_log(samples, 3);
+  for (const int k : {kin::kX, kin::kY, kin::kZ, kin::kA}) log.command[k].clear(), log.actual[k].clear();  // B alone
+  auto id = identify(*kin::load_machine("ab-table").machine, log);
+  ASSERT_TRUE(id) << id.error();
+  const auto b = std::find_if(id->axes.begin(), id->axes.end(), [](const AxisFit& a) { return a.axis == kin::kB; });
+  ASSERT_NE(b, id->axes.end());
+  EXPECT_NEAR(b->rms, 1e-5, 1e-6);
+  for (const FittedValue& v : b->values) {
+    const double want = want_values.at(v.key);
+    fmt::print("[ identify ] late B {:<25} truth {:>9.5g} fit {:>11.6g}\n", v.key, want, v.value);
+    if (v.well_determined() && want != 0) {
+      EXPECT_LT(std::fabs(v.value - want) / want, 0.02) << v.key << " " << v.value;
+    }
+  }
+}
+
 TEST(Identify, IdentifiedModelPredictsAnotherProgram) {
   const kin::Machine truth = truth_machine();
   const kin::Machine start = *kin::load_machine("ab-table").machine;
