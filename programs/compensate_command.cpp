@@ -46,6 +46,10 @@ Runner add_compensate_command(CLI::App& app) {
                   "Insert a point inside a move where the error between its points bends away from a straight "
                   "line by more than this [mm]; 0: never")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--smoothing", o->settings.smoothing_mm,
+                  "Half-width of the triangular average of each step along the path [mm]: longer is gentler "
+                  "on the drives and on a machine unlike its model, shorter follows finer features")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--summary", o->summary, "Summary JSON");
   o->read.add_to(*cmd);
   return [o]() {

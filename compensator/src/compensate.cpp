@@ -25,31 +25,33 @@ struct Node {
   bool pinned = false;
   kin::JointVector q = kin::JointVector::Zero();  ///< programmed axes
   kin::ToolPose pose;                             ///< programmed tool pose
-  est::Foot foot;                                 ///< where it lies on the ideal path
+  est::PathPosition place;                        ///< where it lies along the ideal path
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
 };
 
-/// A vector field along each piece of the ideal path, by curve parameter: the errors for
-/// attribution, or the corrections for their averaging.
+/// A vector field along each run of the ideal path, by length along it: the errors for
+/// attribution, or the corrections for their averaging. Along runs, not pieces: where the path
+/// turns sharply in short blocks (the butterfly's lobe tips) every block is a piece of its own,
+/// and an average within pieces would average nothing there.
 struct ErrorProfile {
-  std::vector<std::vector<std::pair<double, Vec3>>> pieces;
+  std::vector<std::vector<std::pair<double, Vec3>>> runs;
 
-  /// From (foot, value) pairs in any order.
+  /// From (place, value) pairs in any order.
   template <class Range, class Get>
-  ErrorProfile(std::size_t piece_count, const Range& range, Get get) : pieces(piece_count) {
+  ErrorProfile(std::size_t run_count, const Range& range, Get get) : runs(run_count) {
     for (const auto& x : range) {
-      const auto [foot, value] = get(x);
-      pieces[foot.piece].emplace_back(foot.u, value);
+      const auto [place, value] = get(x);
+      runs[place.run].emplace_back(place.s, value);
     }
-    for (auto& piece : pieces) {
-      std::stable_sort(piece.begin(), piece.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& run : runs) {
+      std::stable_sort(run.begin(), run.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     }
   }
 
-  /// The error where the tool passes parameter u of a piece (linear between the samples
-  /// around it); zero where no sample passed.
-  [[nodiscard]] Vec3 at(std::uint32_t piece, double u) const {
-    const auto& p = pieces[piece];
+  /// The error where the tool passes place s of a run (linear between the samples around it);
+  /// zero where no sample passed.
+  [[nodiscard]] Vec3 at(std::uint32_t run, double u) const {
+    const auto& p = runs[run];
     if (p.empty()) return Vec3::Zero();
     const auto it = std::lower_bound(p.begin(), p.end(), u, [](const auto& e, double v) { return e.first < v; });
     if (it == p.begin()) return p.front().second;
@@ -60,26 +62,27 @@ struct ErrorProfile {
     return e0 + w * (e1 - e0);
   }
 
-  /// Averaged with triangular weights over +-half_width around f (within its piece).
-  [[nodiscard]] Vec3 smoothed(const est::IdealPath& ideal, const est::Foot& f, double half_width) const {
-    const double length = ideal.length(f.piece);
+  [[nodiscard]] Vec3 at(const est::PathPosition& p) const { return at(p.run, p.s); }
+
+  /// Averaged with triangular weights over +-half_width around f, within [lo, hi] of its run.
+  [[nodiscard]] Vec3 smoothed(const est::PathPosition& f, double half_width, double lo, double hi) const {
     Vec3 sum = Vec3::Zero();
     double weight = 0;
     for (int i = -4; i <= 4; ++i) {
-      const double u = f.u + half_width * i / 4.0;
-      if (u < 0 || u > length) continue;
+      const double u = f.s + half_width * i / 4.0;
+      if (u < lo || u > hi) continue;
       const double c = 5 - std::abs(i);
-      sum += c * at(f.piece, u);
+      sum += c * at(f.run, u);
       weight += c;
     }
     return sum / weight;
   }
 
-  /// Where the error between two nodes of a piece strays farthest from the straight line
-  /// between its values at them: (deviation, u); deviation 0 where no sample lies between.
-  [[nodiscard]] std::pair<double, double> bulge(std::uint32_t piece, double ua, double ub) const {
-    const auto& p = pieces[piece];
-    const Vec3 ea = at(piece, ua), eb = at(piece, ub);
+  /// Where the error between two nodes of a run strays farthest from the straight line
+  /// between its values at them: (deviation, s); deviation 0 where no sample lies between.
+  [[nodiscard]] std::pair<double, double> bulge(std::uint32_t run, double ua, double ub) const {
+    const auto& p = runs[run];
+    const Vec3 ea = at(run, ua), eb = at(run, ub);
     std::pair<double, double> worst{0.0, ua};
     auto it = std::upper_bound(p.begin(), p.end(), ua, [](double v, const auto& e) { return v < e.first; });
     for (; it != p.end() && it->first < ub; ++it) {
@@ -98,14 +101,34 @@ bool unsupported_units(const nc::Program& program) {
   return false;
 }
 
-/// The node at `fraction` of a move's segment, on the programmed path.
-Node node_on(const kin::Machine& m, const est::IdealPath& ideal, const pred::Segment& g, double fraction) {
+/// The stretch of its run between the stops around each node (a stop: its own place): what
+/// the averages may mix. Across a stop the errors are of another motion (the plunge before a
+/// contour).
+std::vector<std::pair<double, double>> stretches(const est::IdealPath& ideal, const std::vector<Node>& nodes) {
+  std::vector<std::pair<double, double>> out(nodes.size());
+  double lo = 0;
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (k > 0 && nodes[k - 1].place.run != nodes[k].place.run) lo = 0;
+    if (nodes[k].pinned) lo = nodes[k].place.s;
+    out[k].first = lo;
+  }
+  double hi = 0;
+  for (std::size_t k = nodes.size(); k-- > 0;) {
+    if (k + 1 == nodes.size() || nodes[k + 1].place.run != nodes[k].place.run) hi = ideal.run_length(nodes[k].place.run);
+    if (nodes[k].pinned) hi = nodes[k].place.s;
+    out[k].second = hi;
+  }
+  return out;
+}
+
+/// The node at `fraction` of a move's segment, on the programmed path at `place`.
+Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, const est::PathPosition& place) {
   Node n;
   n.move = g.move;
   n.fraction = fraction;
   n.q = fraction >= 1 ? g.q1 : pred::axes_at(m, g, fraction * g.length);
   n.pose = kin::forward(m, n.q);
-  n.foot = ideal.foot(n.pose.tip);
+  n.place = place;
   return n;
 }
 
@@ -143,19 +166,22 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   if (!path) return Error{path.error()};
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
   const est::IdealPath ideal(programmed.tips, programmed.axes, {}, programmed.breaks);
+  // A program point's place along the ideal path: its own vertex, not the nearest point (a
+  // closed contour passes its start twice).
+  auto place_of = [&](std::size_t point) { return ideal.position(ideal.vertex(point)); };
 
   // One node at the end of every linear feed move (arcs keep their programmed geometry), in
   // program order; inserted nodes join them, sorted by (move, fraction).
   std::vector<Node> nodes;
-  std::vector<const pred::Segment*> segment_of(tp.moves.size(), nullptr);
+  std::vector<std::size_t> segment_of(tp.moves.size(), 0);
   for (std::size_t i = 0; i < path->segments.size(); ++i) {
     const pred::Segment& g = path->segments[i];
-    segment_of[g.move] = &g;
+    segment_of[g.move] = i;
     // A rapid's end starts the feed run after it: a point of the ideal path too, and a stop.
     const bool starts_run = g.rapid && i + 1 < path->segments.size() && !path->segments[i + 1].rapid &&
                             tp.moves[path->segments[i + 1].move].kind == nc::MoveKind::kLinear;
     if (tp.moves[g.move].kind != nc::MoveKind::kLinear && !starts_run) continue;
-    Node n = node_on(m, ideal, g, 1.0);
+    Node n = node_on(m, g, 1.0, place_of(programmed.ends[i]));
     n.pinned = g.stop_at_end;
     nodes.push_back(n);
   }
@@ -247,29 +273,31 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
 
     // Each node moves against the error found where the predicted tool passes it: towards
     // M C (ND) or towards C itself (classic).
-    const ErrorProfile profile(ideal.pieces(), est::deviations(ideal, best_samples.actual, target),
-                               [](const est::Deviation& d) { return std::pair{d.foot, d.e}; });
+    const ErrorProfile profile(ideal.runs(), est::deviations(ideal, best_samples.actual, target),
+                               [&](const est::Deviation& d) { return std::pair{ideal.position(d.foot), d.e}; });
     // Where the error between two nodes of one move bends away from the straight line between
     // its values at them by more than the tolerance, a node is inserted where it strays most:
     // nodes at the block ends alone cannot follow it (the start from rest after a stop).
     std::vector<Node> grown;
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       const Node& n = nodes[k];
-      const pred::Segment& g = *segment_of[n.move];
+      const std::size_t i = segment_of[n.move];
+      const pred::Segment& g = path->segments[i];
       // The node the move piece starts from: the one before in the same move, or the end of
       // the move before (none after an arc or a dwell: the piece starts at its programmed start).
       const Node* prev = k > 0 && (nodes[k - 1].move == n.move || nodes[k - 1].move + 1 == n.move) ? &nodes[k - 1] : nullptr;
       const double from = prev && prev->move == n.move ? prev->fraction : 0.0;
-      const est::Foot start = prev ? prev->foot : ideal.foot(kin::forward(m, g.q0).tip);
+      const bool known_start = prev || (i > 0 && programmed.ends[i - 1] != pred::ProgrammedPath::kNoPoint);
+      const est::PathPosition start = prev ? prev->place : known_start ? place_of(programmed.ends[i - 1]) : n.place;
       // (Not between two stops: there nothing moves the path but the inserted nodes themselves.)
       const bool free_end = !n.pinned || (prev && !prev->pinned);
-      if (options.insert_tolerance_mm > 0 && free_end && !g.rapid && single_move[n.move] && start.piece == n.foot.piece &&
-          n.foot.u - start.u > 2 * options.insert_spacing_mm) {
-        const auto [deviation, u] = profile.bulge(n.foot.piece, start.u + options.insert_spacing_mm,
-                                                  n.foot.u - options.insert_spacing_mm);
+      if (options.insert_tolerance_mm > 0 && free_end && !g.rapid && single_move[n.move] && known_start &&
+          start.run == n.place.run && n.place.s - start.s > 2 * options.insert_spacing_mm) {
+        const auto [deviation, u] = profile.bulge(n.place.run, start.s + options.insert_spacing_mm,
+                                                  n.place.s - options.insert_spacing_mm);
         if (deviation > options.insert_tolerance_mm) {
-          const double w = (u - start.u) / (n.foot.u - start.u);
-          Node inserted = node_on(m, ideal, g, from + w * (n.fraction - from));
+          const double w = (u - start.s) / (n.place.s - start.s);
+          Node inserted = node_on(m, g, from + w * (n.fraction - from), {n.place.run, u});
           const Vec3 before = prev ? prev->correction : Vec3::Zero();
           inserted.correction = before + w * (n.correction - before);  // the corrected path as it was
           grown.push_back(inserted);
@@ -281,20 +309,24 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     // The step of each node: the error around it, averaged over +-smoothing_mm of path. A
     // jagged correction of short blocks turns their junctions, the look-ahead slows down for
     // it, and the changed timing changes the very errors it corrects.
-    for (Node& n : nodes) {
+    const std::vector<std::pair<double, double>> stretch = stretches(ideal, nodes);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      Node& n = nodes[k];
       if (n.pinned) {
-        // Met exactly at rest: held on the ideal path itself (classic), or moved with the best
-        // placement M C of it (ND: the form is free of where the whole path lies).
-        if (options.objective == Objective::kNd) n.correction += gain * profile.at(n.foot.piece, n.foot.u);
+        // Met exactly at rest: held on the ideal path itself (classic), or put where the best
+        // placement M C of the path has it (ND: the form is free of where the whole path lies).
+        // Not from the errors around it: they are those of the motions into and out of it.
+        if (options.objective == Objective::kNd) n.correction = target.apply(n.pose.tip) - n.pose.tip;
         continue;
       }
-      n.correction += gain * profile.smoothed(ideal, n.foot, options.smoothing_mm);
+      n.correction += gain * profile.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
     }
     // The corrections themselves averaged alike (the pinned ones hold): what the step leaves
     // uneven between short blocks would turn their junctions into corners.
-    const ErrorProfile field(ideal.pieces(), nodes, [](const Node& n) { return std::pair{n.foot, n.correction}; });
-    for (Node& n : nodes) {
-      if (!n.pinned) n.correction = field.smoothed(ideal, n.foot, options.smoothing_mm);
+    const ErrorProfile field(ideal.runs(), nodes, [](const Node& n) { return std::pair{n.place, n.correction}; });
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      Node& n = nodes[k];
+      if (!n.pinned) n.correction = field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
       if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
     }
   }

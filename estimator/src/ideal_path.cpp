@@ -84,8 +84,12 @@ IdealPath::IdealPath(const std::vector<Vec3>& points, const std::vector<Vec3>& a
   }
   auto axis_of = [&](std::size_t i) -> Vec3 { return axes.empty() ? Vec3::UnitZ() : axes[i]; };
   std::vector<std::size_t> current;
+  std::vector<char> starts_run;  // of each piece: it starts at a break
+  bool current_starts_run = true;
   auto close_piece = [&] {
     if (current.empty()) return;
+    starts_run.push_back(current_starts_run);
+    current_starts_run = false;
     Piece c;
     double s = 0;
     for (std::size_t k = 0; k < current.size(); ++k) {
@@ -104,23 +108,41 @@ IdealPath::IdealPath(const std::vector<Vec3>& points, const std::vector<Vec3>& a
     pieces_.push_back(std::move(c));
   };
   auto next_break = breaks.begin();
+  // Each kept point's place: its piece (a corner: the piece it starts) and knot there.
+  std::vector<std::pair<std::uint32_t, std::size_t>> knot_of(kept.size());
   for (std::size_t k = 0; k < kept.size(); ++k) {
     bool broken = false;
     while (next_break != breaks.end() && *next_break <= kept[k]) broken = *next_break++ == kept[k];
     if (broken && k > 0) {
       close_piece();
       current.clear();
+      current_starts_run = true;
     }
     current.push_back(kept[k]);
-    if (k > 0 && k + 1 < kept.size()) {
+    knot_of[k] = {static_cast<std::uint32_t>(pieces_.size()), current.size() - 1};
+    // (No corner where the path is broken on either side: nothing runs across a break.)
+    if (k > 0 && k + 1 < kept.size() && !broken && !std::binary_search(breaks.begin(), breaks.end(), kept[k + 1])) {
       const Vec3 in = points[kept[k]] - points[kept[k - 1]], out = points[kept[k + 1]] - points[kept[k]];
       if (angle_between(in, out) > options.corner_angle_rad) {
         close_piece();
         current = {kept[k]};
+        knot_of[k] = {static_cast<std::uint32_t>(pieces_.size()), 0};
       }
     }
   }
   close_piece();
+  for (std::uint32_t pc = 0; pc < pieces_.size(); ++pc) {
+    if (pc == 0 || starts_run[pc]) run_length_.push_back(0);
+    piece_run_.push_back(static_cast<std::uint32_t>(run_length_.size() - 1));
+    piece_offset_.push_back(run_length_.back());
+    run_length_.back() += length(pc);
+  }
+  vertex_.resize(points.size());
+  for (std::size_t k = 0, i = 0; k < kept.size(); ++k) {
+    const auto [piece, knot] = knot_of[k];
+    const std::size_t next = k + 1 < kept.size() ? kept[k + 1] : points.size();
+    for (; i < next; ++i) vertex_[i] = {piece, pieces_[piece].u[knot]};  // repeats: the kept one
+  }
   // The densification, and a sphere about the points' box that holds the whole curve.
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const Vec3& p : points) {
@@ -155,6 +177,15 @@ IdealPath::IdealPath(const std::vector<Vec3>& points, const std::vector<Vec3>& a
 }
 
 double IdealPath::length(std::uint32_t piece) const { return pieces_[piece].u.back(); }
+
+Foot IdealPath::vertex(std::size_t index) const {
+  const auto [piece, u] = vertex_[index];
+  Foot f;
+  f.piece = piece;
+  f.u = u;
+  f.point = point(piece, u);
+  return f;
+}
 
 std::size_t IdealPath::span_of(const Piece& c, double u) const {
   const auto it = std::upper_bound(c.u.begin(), c.u.end(), u);

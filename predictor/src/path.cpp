@@ -128,16 +128,21 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path) {
     out.tips.push_back(pose.tip);
     out.axes.push_back(pose.axis);
   };
-  for (const Segment& g : path.segments) {
+  out.ends.assign(path.segments.size(), ProgrammedPath::kNoPoint);
+  std::size_t last_rapid = ProgrammedPath::kNoPoint;
+  for (std::size_t i = 0; i < path.segments.size(); ++i) {
+    const Segment& g = path.segments[i];
     if (g.kind == Kind::kDwell || g.length <= 0) continue;
     if (g.rapid) {
       out.rapid_lines.push_back(g.line);
       last = kin::forward(m, g.q1);
       in_feed_run = false;
+      last_rapid = i;
       continue;
     }
     if (!in_feed_run) {
       out.breaks.push_back(out.tips.size());
+      if (last_rapid != ProgrammedPath::kNoPoint) out.ends[last_rapid] = out.tips.size();
       add(last);
       in_feed_run = true;
     }
@@ -150,6 +155,7 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path) {
       last = kin::forward(m, axes_at(m, g, g.length * k / parts));  // the last one at q1
       add(last);
     }
+    out.ends[i] = out.tips.size() - 1;
   }
   std::sort(out.rapid_lines.begin(), out.rapid_lines.end());
   out.rapid_lines.erase(std::unique(out.rapid_lines.begin(), out.rapid_lines.end()), out.rapid_lines.end());

@@ -65,9 +65,9 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
     // The figures compensate reported for its best iteration are the corrected program's.
     // (The emitted words are rounded to the program's decimals: a little may change.)
     EXPECT_NEAR(after_max, c->iterations[c->best].nd_max, 0.02 * after_max) << name;
-    // The S-path meets the 95 % in these three iterations; the butterfly does not yet
-    // (86 % MAX, 84 % RMS after three, measured).
-    const double cut = std::string(name) == "s-path" ? 0.95 : 0.8;
+    // The S-path meets the 95 % in these three iterations (97.6 % MAX, 97.4 % RMS); the
+    // butterfly its MAX (95.6 %) but not yet its RMS (92.9 % after three; 94.5 % after eight).
+    const double cut = std::string(name) == "s-path" ? 0.95 : 0.9;
     EXPECT_LT(after_max, (1 - cut) * before_max) << name;
     EXPECT_LT(after_rms, (1 - cut) * before_rms) << name;
     EXPECT_LT(c->iterations[c->best].classic_max, c->iterations[0].classic_max) << name;

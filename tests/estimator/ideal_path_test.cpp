@@ -78,6 +78,40 @@ TEST(IdealPath, CornersSplitThePathAndFeetCanFallOnThem) {
   EXPECT_NEAR(path.foot(Vec3(7, 1, 0)).distance, 1, 1e-9);
 }
 
+TEST(IdealPath, VerticesAndRunsOfAClosedContourWithABreak) {
+  // A closed square (10 mm sides, points every 2.5 mm, its end on its start), a repeated
+  // point, then a break and a separate line.
+  std::vector<Vec3> p;
+  const Vec3 corner[] = {{0, 0, 0}, {10, 0, 0}, {10, 10, 0}, {0, 10, 0}, {0, 0, 0}};
+  for (int side = 0; side < 4; ++side) {
+    for (int i = side == 0 ? 0 : 1; i <= 4; ++i) p.push_back(corner[side] + (corner[side + 1] - corner[side]) * i / 4.0);
+  }
+  p.push_back(p.back());  // index 17 repeats 16
+  const std::size_t line = p.size();
+  for (int i = 0; i <= 4; ++i) p.emplace_back(20, i, 0);
+  const IdealPath path(p, {}, {}, {line});
+  ASSERT_EQ(path.pieces(), 5u);  // four sides, the line
+  ASSERT_EQ(path.runs(), 2u);
+  EXPECT_NEAR(path.run_length(0), 40, 1e-12);
+  EXPECT_NEAR(path.run_length(1), 4, 1e-12);
+  // The start and the end are one point; their vertices are 40 mm apart along the run, where
+  // the nearest-point search can only give one of them.
+  EXPECT_NEAR(path.position(path.vertex(0)).s, 0, 1e-12);
+  EXPECT_NEAR(path.position(path.vertex(16)).s, 40, 1e-12);
+  EXPECT_NEAR(path.position(path.vertex(17)).s, 40, 1e-12);
+  // Along the run every point sits at its distance from the start, corners included.
+  for (std::size_t i = 0; i <= 16; ++i) {
+    const Foot v = path.vertex(i);
+    EXPECT_NEAR((v.point - p[i]).norm(), 0, 1e-12) << i;
+    EXPECT_NEAR(path.position(v).s, 2.5 * static_cast<double>(i), 1e-12) << i;
+    EXPECT_EQ(path.position(v).run, 0u);
+  }
+  EXPECT_EQ(path.position(path.vertex(4)).run, 0u);
+  EXPECT_EQ(path.vertex(4).piece, 1u);  // a corner: the piece it starts
+  EXPECT_EQ(path.position(path.vertex(line)).run, 1u);
+  EXPECT_NEAR(path.position(path.vertex(line + 3)).s, 3, 1e-12);
+}
+
 TEST(IdealPath, HelixAndToolAxis) {
   // A helix r = 10, pitch 5 mm/turn, 2 turns; tool axis tilting along it.
   std::vector<Vec3> p, a;

@@ -33,6 +33,13 @@ struct Foot {
   double distance = 0;  ///< from the query point [mm]
 };
 
+/// Where a foot lies along the path: its run (the pieces joined end to end between two breaks)
+/// and the length along that run [mm].
+struct PathPosition {
+  std::uint32_t run = 0;
+  double s = 0;
+};
+
 class IdealPath {
  public:
   /// Points and tool axes (unit) in path order; axes may be empty (then axis() is +z). A new
@@ -53,6 +60,13 @@ class IdealPath {
   [[nodiscard]] Foot follow(const Vec3& p, const Foot& previous) const;
   /// The nearest point of the whole path, as foot(p), found faster from a previous foot.
   [[nodiscard]] Foot foot_near(const Vec3& p, const Foot& previous) const;
+  /// The foot of input point `index` itself (a corner: the start of the piece after it; a
+  /// repeated point: the one kept), so that a point the path passes twice is not mistaken.
+  [[nodiscard]] Foot vertex(std::size_t index) const;
+  /// Runs: pieces joined end to end (a corner joins them, a break parts them).
+  [[nodiscard]] std::size_t runs() const { return run_length_.size(); }
+  [[nodiscard]] double run_length(std::uint32_t run) const { return run_length_[run]; }
+  [[nodiscard]] PathPosition position(const Foot& f) const { return {piece_run_[f.piece], piece_offset_[f.piece] + f.u}; }
   /// Bounding sphere of all points (for displacement bounds of small rigid motions).
   [[nodiscard]] const Vec3& center() const { return center_; }
   [[nodiscard]] double radius() const { return radius_; }
@@ -74,6 +88,9 @@ class IdealPath {
   [[nodiscard]] Foot nearest(const Vec3& p, double bound) const;
 
   std::vector<Piece> pieces_;
+  std::vector<std::pair<std::uint32_t, double>> vertex_;  ///< (piece, u) of each input point
+  std::vector<std::uint32_t> piece_run_;
+  std::vector<double> piece_offset_, run_length_;
   std::vector<Segment> segments_;
   Eigen::KdBVH<double, 3, int> tree_;  ///< over the segments' boxes
   double margin_ = 0;   ///< chord distances within this of the nearest may hide the exact foot

@@ -87,6 +87,10 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
 struct ProgrammedPath {
   std::vector<Eigen::Vector3d> tips, axes;
   std::vector<std::size_t> breaks;           ///< indices where a run of feed moves starts
+  /// Per path segment, the index of the point it ends at (a rapid: the start of the feed run
+  /// after it), or kNoPoint (a dwell, a rapid not followed by a feed move).
+  std::vector<std::size_t> ends;
+  static constexpr std::size_t kNoPoint = static_cast<std::size_t>(-1);
   std::vector<std::uint32_t> rapid_lines;    ///< source lines of the rapid moves, ascending
 };
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path);
