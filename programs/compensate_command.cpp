@@ -21,6 +21,8 @@ Runner add_compensate_command(CLI::App& app) {
     std::string output;
     std::string summary;
     std::string objective = "nd";
+    double cap_deg = 2.0;
+    bool tip_only = false;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -40,8 +42,12 @@ Runner add_compensate_command(CLI::App& app) {
       ->check(CLI::IsMember({"nd", "classic"}))->capture_default_str();
   cmd->add_option("--gain", o->settings.gain, "Share of the measured error moved per iteration")
       ->check(CLI::Range(0.05, 1.5))->capture_default_str();
-  cmd->add_option("--cap", o->settings.cap_mm, "Largest total correction of one point [mm]")
+  cmd->add_option("--cap", o->settings.cap_mm, "Largest total correction of one point's tool tip [mm]")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--cap-angle", o->cap_deg, "Largest total turn of one point's tool axis [deg]")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_flag("--tip-only", o->tip_only, "Correct the tool tip alone: the rotary axes as programmed, the "
+                                           "orientation error left as it is");
   cmd->add_option("--insert-tolerance", o->settings.insert_tolerance_mm,
                   "Insert a point inside a move where the error between its points bends away from a straight "
                   "line by more than this [mm]; 0: never")
@@ -58,15 +64,17 @@ Runner add_compensate_command(CLI::App& app) {
     auto loaded = load_program(o->program, o->read);
     if (!loaded) return kExitBadInput;
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic : comp::Objective::kNd;
+    o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
+    o->settings.correct_orientation = !o->tip_only;
     const auto c = comp::compensate(loaded->program, loaded->toolpath, *machine, o->settings);
     if (!c) {
       report(c.error());
       return kExitBadInput;
     }
     emit::EmitOptions eo;
-    eo.header = {fmt::format("ndcomp {} compensate: machine {}, objective {}, gain {}, cap {} mm, iteration {} of {}",
-                             kVersion, machine->name, o->objective, o->settings.gain, o->settings.cap_mm, c->best,
-                             c->iterations.size() - 1)};
+    eo.header = {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
+                             kVersion, machine->name, o->objective, o->tip_only ? " (tool tip only)" : "", o->settings.gain,
+                             o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)};
     const std::string text = emit::emit(loaded->program, c->edit, eo);
     // The corrected program must read back cleanly; anything else is a defect of ours.
     const nc::ParseResult again = nc::parse(o->program, text);
@@ -84,13 +92,14 @@ Runner add_compensate_command(CLI::App& app) {
     j["iterations"] = nlohmann::ordered_json::array();
     std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
                                     o->program, c->points, c->iterations[c->best].inserted, machine->name, o->objective);
-    table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>8}\n", "iter", "ND MAX", "ND RMS",
-                         "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "inserted");
+    table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>7} {:>8}\n", "iter", "ND MAX", "ND RMS",
+                         "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "turn", "inserted");
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {
       const comp::Iteration& i = c->iterations[k];
-      table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>8}{}\n", k,
+      table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", k,
                            i.nd_max, i.nd_rms, i.classic_max, i.classic_rms, units::rad_to_deg(i.orientation_max_rad),
-                           i.form_error_mm, i.largest_correction_mm, i.inserted, k == c->best ? "  <- written" : "");
+                           i.form_error_mm, i.largest_correction_mm, units::rad_to_deg(i.largest_turn_rad), i.inserted,
+                           k == c->best ? "  <- written" : "");
       j["iterations"].push_back({{"nd_max_mm", i.nd_max},
                                  {"nd_rms_mm", i.nd_rms},
                                  {"classic_max_mm", i.classic_max},
@@ -99,10 +108,11 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"orient_rms_deg", units::rad_to_deg(i.orientation_rms_rad)},
                                  {"form_error_mm", i.form_error_mm},
                                  {"largest_correction_mm", i.largest_correction_mm},
+                                 {"largest_turn_deg", units::rad_to_deg(i.largest_turn_rad)},
                                  {"capped", i.capped},
                                  {"inserted", i.inserted}});
     }
-    table += "  (mm; orientation in deg; errors of the predicted path against the original program's)\n";
+    table += "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
     auto out = OutputFile::open(o->output, {.protected_input = o->program});
     Expected<bool> written = out ? out->write(text) : Expected<bool>{Error{out.error()}};
     if (written) written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", o->program);

@@ -27,6 +27,7 @@ struct Node {
   kin::ToolPose pose;                             ///< programmed tool pose
   est::PathPosition place;                        ///< where it lies along the ideal path
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
+  Vec3 turn = Vec3::Zero();                       ///< added to the programmed tool axis (then made unit)
 };
 
 /// A vector field along each run of the ideal path, by length along it: the errors for
@@ -36,11 +37,11 @@ struct Node {
 struct ErrorProfile {
   std::vector<std::vector<std::pair<double, Vec3>>> runs;
 
-  /// From (place, value) pairs in any order.
-  template <class Range, class Get>
-  ErrorProfile(std::size_t run_count, const Range& range, Get get) : runs(run_count) {
-    for (const auto& x : range) {
-      const auto [place, value] = get(x);
+  /// From (place, value) pairs get(i), i < count, in any order.
+  template <class Get>
+  ErrorProfile(std::size_t run_count, std::size_t count, Get get) : runs(run_count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto [place, value] = get(i);
       runs[place.run].emplace_back(place.s, value);
     }
     for (auto& run : runs) {
@@ -132,24 +133,26 @@ Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, con
   return n;
 }
 
-/// The corrected end of a node's move piece in the move's work coordinates (X Y Z and the
-/// rotary axes as at the node), or why the corrected tip is out of reach.
+/// The corrected end of a node's move piece in the move's work coordinates (X Y Z, and the
+/// rotary axes where the tool axis is turned or the node is inserted), or why the corrected
+/// pose is out of reach.
 Expected<nc::AxisVector> corrected_end(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
                                        const Node& n) {
   kin::JointVector target = n.q;
-  if (mv.tool_length == nc::ToolLength::kRtcp) {
-    target.head<3>() = n.pose.tip + n.correction;  // the programmed X Y Z is the tool tip
-  } else if (!n.correction.isZero()) {
+  const bool turned = !n.turn.isZero();
+  if (turned || (mv.tool_length != nc::ToolLength::kRtcp && !n.correction.isZero())) {
     kin::InverseOptions io;
     io.check_limits = false;  // build_path checks the corrected program's limits
-    const auto sol = kin::inverse(m, {n.pose.tip + n.correction, n.pose.axis}, n.q, io);
+    const auto sol = kin::inverse(m, {n.pose.tip + n.correction, (n.pose.axis + n.turn).normalized()}, n.q, io);
     if (!sol) return Error{sol.error()};
-    target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed
+    target.head<3>() = sol->q.head<3>();
+    if (turned) target.tail<3>() = sol->q.tail<3>();  // else the rotary axes as programmed
   }
+  if (mv.tool_length == nc::ToolLength::kRtcp) target.head<3>() = n.pose.tip + n.correction;  // X Y Z: the tool tip
   nc::AxisVector end = mv.end;
   const auto& origin = tp.frames[mv.frame].origin;
   for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (k < 3 || n.fraction < 1) end[static_cast<std::size_t>(k)] = target[k] - origin[static_cast<std::size_t>(k)];
+    if (k < 3 || turned || n.fraction < 1) end[static_cast<std::size_t>(k)] = target[k] - origin[static_cast<std::size_t>(k)];
   }
   return end;
 }
@@ -247,7 +250,8 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     it.form_error_mm = 2 * e.xi;
     for (const Node& n : nodes) {
       it.largest_correction_mm = std::max(it.largest_correction_mm, n.correction.norm());
-      it.capped += n.correction.norm() >= options.cap_mm - 1e-12 ? 1 : 0;
+      it.largest_turn_rad = std::max(it.largest_turn_rad, n.turn.norm());
+      it.capped += n.correction.norm() >= options.cap_mm - 1e-12 || n.turn.norm() >= options.cap_rad - 1e-12 ? 1 : 0;
       it.inserted += n.fraction < 1 ? 1 : 0;
     }
     out.iterations.push_back(it);
@@ -273,8 +277,16 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
 
     // Each node moves against the error found where the predicted tool passes it: towards
     // M C (ND) or towards C itself (classic).
-    const ErrorProfile profile(ideal.runs(), est::deviations(ideal, best_samples.actual, target),
-                               [&](const est::Deviation& d) { return std::pair{ideal.position(d.foot), d.e}; });
+    // And its tool axis towards the ideal one there (turned by M's rotation under ND).
+    const std::vector<est::Deviation> dev = est::deviations(ideal, best_samples.actual, target);
+    const Eigen::Matrix3d rotation = target.rotation();
+    const ErrorProfile profile(ideal.runs(), dev.size(), [&](std::size_t i) {
+      return std::pair{ideal.position(dev[i].foot), dev[i].e};
+    });
+    const ErrorProfile turns(ideal.runs(), options.correct_orientation ? dev.size() : 0, [&](std::size_t i) {
+      const est::Foot& f = dev[i].foot;
+      return std::pair{ideal.position(f), Vec3(rotation * ideal.axis(f.piece, f.u) - best_samples.actual_axis[i])};
+    });
     // Where the error between two nodes of one move bends away from the straight line between
     // its values at them by more than the tolerance, a node is inserted where it strays most:
     // nodes at the block ends alone cannot follow it (the start from rest after a stop).
@@ -300,6 +312,8 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
           Node inserted = node_on(m, g, from + w * (n.fraction - from), {n.place.run, u});
           const Vec3 before = prev ? prev->correction : Vec3::Zero();
           inserted.correction = before + w * (n.correction - before);  // the corrected path as it was
+          const Vec3 turned = prev ? prev->turn : Vec3::Zero();
+          inserted.turn = turned + w * (n.turn - turned);
           grown.push_back(inserted);
         }
       }
@@ -316,18 +330,33 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         // Met exactly at rest: held on the ideal path itself (classic), or put where the best
         // placement M C of the path has it (ND: the form is free of where the whole path lies).
         // Not from the errors around it: they are those of the motions into and out of it.
-        if (options.objective == Objective::kNd) n.correction = target.apply(n.pose.tip) - n.pose.tip;
+        if (options.objective == Objective::kNd) {
+          n.correction = target.apply(n.pose.tip) - n.pose.tip;
+          if (options.correct_orientation) n.turn = rotation * n.pose.axis - n.pose.axis;
+        }
         continue;
       }
-      n.correction += gain * profile.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
+      // The tool axis first: its turn moves the table, and with it the tool tip, so the tip's
+      // first step waits for the turn's (S-path ND MAX after 8 iterations 0.0048 against 0.0122
+      // mm), and the turn takes a share of the tip's gain (0.5: 0.0048 mm; 1: 0.0101 mm).
+      if (!(options.correct_orientation && iteration == 0)) {
+        n.correction += gain * profile.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
+      }
+      n.turn += options.turn_gain * gain * turns.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
     }
     // The corrections themselves averaged alike (the pinned ones hold): what the step leaves
     // uneven between short blocks would turn their junctions into corners.
-    const ErrorProfile field(ideal.runs(), nodes, [](const Node& n) { return std::pair{n.place, n.correction}; });
+    const ErrorProfile field(ideal.runs(), nodes.size(), [&](std::size_t k) { return std::pair{nodes[k].place, nodes[k].correction}; });
+    const ErrorProfile turn_field(ideal.runs(), nodes.size(), [&](std::size_t k) { return std::pair{nodes[k].place, nodes[k].turn}; });
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       Node& n = nodes[k];
-      if (!n.pinned) n.correction = field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
+      if (!n.pinned) {
+        n.correction = field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
+        n.turn = turn_field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
+      }
+      n.turn -= n.turn.dot(n.pose.axis) * n.pose.axis;  // a turn, not a stretch, of the axis
       if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
+      if (n.turn.norm() > options.cap_rad) n.turn *= options.cap_rad / n.turn.norm();
     }
   }
   // The corrected words, from the moves predicted: X Y Z of every corrected end point (and F
@@ -339,14 +368,14 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const bool split = n.fraction < 1 || (k > 0 && best[k - 1].move == n.move);
     std::vector<emit::WordValue> values;
     for (int a = 0; a < kin::kAxisCount; ++a) {
-      if (a >= 3 && (n.fraction >= 1 || !m.has_axis[a])) continue;
+      if (a >= 3 && ((n.fraction >= 1 && n.turn.isZero()) || !m.has_axis[a])) continue;
       const double v = corrected.end[static_cast<std::size_t>(a)];
       values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
     }
     if (split && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', 60 * corrected.feed});
     if (n.fraction < 1) {
       out.edit.insert_after(mv.block - 1, mv.block, values);
-    } else if (!n.correction.isZero() || split) {
+    } else if (!n.correction.isZero() || !n.turn.isZero() || split) {
       for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
     }
   }

@@ -44,9 +44,7 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
         test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc"));
     const test::Resolved original = test::run(text);
     ASSERT_TRUE(original.ok()) << original.messages();
-    CompensateOptions options;
-    options.iterations = 3;  // the suite's time; bench/ runs them all
-    const auto c = compensate(original.parsed.program, original.tp(), m, options);
+    const auto c = compensate(original.parsed.program, original.tp(), m);  // 8 iterations
     ASSERT_TRUE(c) << c.error();
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {
       const Iteration& i = c->iterations[k];
@@ -65,15 +63,15 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
     // The figures compensate reported for its best iteration are the corrected program's.
     // (The emitted words are rounded to the program's decimals: a little may change.)
     EXPECT_NEAR(after_max, c->iterations[c->best].nd_max, 0.02 * after_max) << name;
-    // The S-path meets the 95 % in these three iterations (97.6 % MAX, 97.4 % RMS); the
-    // butterfly its MAX (95.6 %) but not yet its RMS (92.9 % after three; 94.5 % after eight).
-    const double cut = std::string(name) == "s-path" ? 0.95 : 0.9;
-    EXPECT_LT(after_max, (1 - cut) * before_max) << name;
-    EXPECT_LT(after_rms, (1 - cut) * before_rms) << name;
-    EXPECT_LT(c->iterations[c->best].classic_max, c->iterations[0].classic_max) << name;
-    // The orientation is not corrected; it stays as small as it was (the butterfly's crossing
-    // once made the branch be lost here: 40 deg).
-    EXPECT_LT(c->iterations[c->best].orientation_max_rad, 2 * c->iterations[0].orientation_max_rad) << name;
+    // The acceptance: ND MAX and RMS cut by 95 % or more (measured: S-path 97.6 % and
+    // 98.4 %, butterfly 96.0 % and 97.2 %), the classical error cut, the orientation error not
+    // worse (measured: cut by 98 % and 80 %), the form error cut by 90 % or more.
+    EXPECT_LT(after_max, 0.05 * before_max) << name;
+    EXPECT_LT(after_rms, 0.05 * before_rms) << name;
+    const Iteration& best = c->iterations[c->best];
+    EXPECT_LT(best.classic_max, c->iterations[0].classic_max) << name;
+    EXPECT_LT(best.orientation_max_rad, c->iterations[0].orientation_max_rad) << name;
+    EXPECT_LT(best.form_error_mm, 0.1 * c->iterations[0].form_error_mm) << name;
   }
 }
 

@@ -25,7 +25,12 @@ struct CompensateOptions {
   int iterations = 8;
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
   double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a worse one)
-  double cap_mm = 2.0;         ///< largest total correction of one point
+  double cap_mm = 2.0;         ///< largest total correction of one point's tool tip
+  double cap_rad = 0.034906585039886591;  ///< and of its tool axis (2 deg), as the turn's size
+  /// Turn the tool axis too (the rotary axes through inverse kinematics), or correct the tool tip
+  /// alone (the rotary axes as programmed).
+  bool correct_orientation = true;
+  double turn_gain = 0.5;      ///< the tool axis' step as a share of the tool tip's
   double smoothing_mm = 0.2;   ///< half-width of the triangular average of the step along the path
   /// A point is inserted inside a move where the error between its nodes strays from a straight
   /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
@@ -39,6 +44,7 @@ struct Iteration {
   double orientation_max_rad = 0, orientation_rms_rad = 0;
   double form_error_mm = 0;      ///< 2 xi of the whole path
   double largest_correction_mm = 0;
+  double largest_turn_rad = 0;   ///< of the tool axis
   std::size_t capped = 0;        ///< points held at the cap
   std::size_t inserted = 0;      ///< points inserted so far
 };
