@@ -77,9 +77,12 @@ Runner add_compensate_command(CLI::App& app) {
                              o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)};
     const std::string text = emit::emit(loaded->program, c->edit, eo);
     // The corrected program must read back cleanly; anything else is a defect of ours.
-    const nc::ParseResult again = nc::parse(o->program, text);
-    if (!again.ok() || !nc::resolve(again.program, o->read.resolve_options()).ok()) {
-      std::cerr << "ndcomp: internal error: the corrected program does not read back cleanly\n";
+    const nc::ParseResult again = nc::parse(o->output + " (corrected, not written)", text);
+    const nc::ResolveResult resolved = nc::resolve(again.program, o->read.resolve_options());
+    if (!again.ok() || !resolved.ok()) {
+      const auto& why = again.ok() ? resolved.diagnostics : again.diagnostics;
+      std::cerr << "ndcomp: internal error: the corrected program does not read back cleanly: "
+                << (why.empty() ? std::string("?") : why.front().format()) << "\n";
       return kExitInternal;
     }
     nlohmann::ordered_json j;

@@ -16,6 +16,8 @@ namespace {
 
 using est::Vec3;
 
+constexpr double kTurnDamping = 0.05;  // of the rotary axes' least squares: at most 10x the turn where singular
+
 /// A point of the program that the correction moves: the end of a linear feed move, or a point
 /// inserted inside one (at `fraction` of it). Where the machine stops at a move's end every axis
 /// reaches its command at rest, so that point is met exactly and held (`pinned`).
@@ -140,13 +142,23 @@ Expected<nc::AxisVector> corrected_end(const kin::Machine& m, const nc::Toolpath
                                        const Node& n) {
   kin::JointVector target = n.q;
   const bool turned = !n.turn.isZero();
+  Vec3 axis = n.pose.axis;
+  if (turned) {
+    // The rotary axes by damped least squares on d(axis)/dq: near a singular pose (the tool
+    // along a rotary axis) a small turn would otherwise swing that axis round (a 0.08 deg turn
+    // of a vertical tool took C through tens of degrees); there the turn is only partly made.
+    const Eigen::Matrix3d j = kin::jacobian(m, n.q).block<3, 3>(3, 3);
+    const Vec3 wanted = (n.pose.axis + n.turn).normalized() - n.pose.axis;
+    target.tail<3>() += j.transpose() * (j * j.transpose() + kTurnDamping * kTurnDamping * Eigen::Matrix3d::Identity())
+                                            .ldlt().solve(wanted);
+    axis = kin::forward(m, target).axis;
+  }
   if (turned || (mv.tool_length != nc::ToolLength::kRtcp && !n.correction.isZero())) {
     kin::InverseOptions io;
     io.check_limits = false;  // build_path checks the corrected program's limits
-    const auto sol = kin::inverse(m, {n.pose.tip + n.correction, (n.pose.axis + n.turn).normalized()}, n.q, io);
+    const auto sol = kin::inverse(m, {n.pose.tip + n.correction, axis}, target, io);
     if (!sol) return Error{sol.error()};
-    target.head<3>() = sol->q.head<3>();
-    if (turned) target.tail<3>() = sol->q.tail<3>();  // else the rotary axes as programmed
+    target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed, or as turned above
   }
   if (mv.tool_length == nc::ToolLength::kRtcp) target.head<3>() = n.pose.tip + n.correction;  // X Y Z: the tool tip
   nc::AxisVector end = mv.end;

@@ -311,7 +311,7 @@ std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& o
     if (after > 0 && (p.source[after - 1] != '\n')) out += eol.empty() ? "\n" : eol;
     for (const auto& line : options.header) {
       out += '(';
-      out += line;
+      for (const char c : line) out += c == '(' ? '[' : c == ')' ? ']' : c;  // a comment cannot nest
       out += ')';
       out += eol.empty() ? "\n" : eol;
     }

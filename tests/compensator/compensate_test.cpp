@@ -5,10 +5,11 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include <cmath>
 #include <filesystem>
+#include <random>
+#include <regex>
+#include <sstream>
 
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/predictor/path.hpp"
@@ -35,6 +36,34 @@ std::pair<double, double> nd_of(const std::string& text, const test::Resolved& o
   const est::Estimate e = est::estimate(ideal, s, o);
   const est::ErrorStats st = est::error_stats(e.samples);
   return {st.nd.max, st.nd.rms};
+}
+
+/// The default machine with each servo gain, feed-forward, inertia and friction value scaled by
+/// its own factor 1 + spread u, u uniform in [-1, 1] (a held-out machine unlike the model).
+kin::Machine perturbed(double spread, std::uint64_t seed) {
+  std::string text;
+  for (const auto& [name, t] : kin::builtin_machines()) {
+    if (name == kin::kDefaultMachine) text = t;
+  }
+  std::mt19937_64 rng(seed);
+  static const std::regex value(
+      "^((position_gain|velocity_feedforward|acceleration_feedforward|velocity_gain|motor_inertia|load_mass|"
+      "load_inertia|viscous_friction|coulomb_friction|static_friction) = )([0-9.eE+-]+)",
+      std::regex::multiline);
+  std::string out;
+  auto at = text.cbegin();
+  double coulomb = 1;  // the static friction keeps its ratio to the Coulomb friction before it
+  for (std::sregex_iterator it(text.begin(), text.end(), value), end; it != end; ++it) {
+    const double u = 2 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1;
+    const double factor = (*it)[2] == "static_friction" ? coulomb : 1 + spread * u;
+    if ((*it)[2] == "coulomb_friction") coulomb = factor;
+    out.append(at, (*it)[0].first).append((*it)[1].str()).append(fmt::format("{:.6g}", std::stod((*it)[3].str()) * factor));
+    at = (*it)[0].second;
+  }
+  out.append(at, text.cend());
+  auto r = kin::parse_machine("perturbed.toml", out);
+  EXPECT_TRUE(r.machine) << r.diagnostics[0].format();
+  return *r.machine;
 }
 
 TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
@@ -72,6 +101,17 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
     EXPECT_LT(best.classic_max, c->iterations[0].classic_max) << name;
     EXPECT_LT(best.orientation_max_rad, c->iterations[0].orientation_max_rad) << name;
     EXPECT_LT(best.form_error_mm, 0.1 * c->iterations[0].form_error_mm) << name;
+    // Held-out machines up to +-2 % off the model: still cut by half or more, never worse
+    // (bench/robustness.py gives the table for more machines and larger spreads).
+    for (const std::uint64_t seed : {11u, 12u}) {
+      const kin::Machine held_out = perturbed(0.02, seed);
+      const auto [b_max, b_rms] = nd_of(text, original, held_out);
+      const auto [a_max, a_rms] = nd_of(corrected, original, held_out);
+      fmt::print("[ compens. ] {} on a machine +-2 % off (seed {}): ND MAX {:.5f} -> {:.5f}, RMS {:.5f} -> {:.5f} mm\n",
+                 name, seed, b_max, a_max, b_rms, a_rms);
+      EXPECT_LT(a_max, 0.5 * b_max) << name << " seed " << seed;
+      EXPECT_LT(a_rms, 0.5 * b_rms) << name << " seed " << seed;
+    }
   }
 }
 

@@ -94,6 +94,11 @@ TEST(Emit, HeaderCommentGoesAfterTheProgramStart) {
   o.header = {"ndcomp 0.1.0", "machine ab-table"};
   EXPECT_EQ(emit(p, ProgramEdit{}, o),
             "%\nO1234\n(ndcomp 0.1.0)\n(machine ab-table)\nG0 X1\nM30\n%\n");
+  // A comment cannot nest: parentheses in the text would end it early.
+  o.header = {"objective nd (tool tip only), gain 1"};
+  const std::string text = emit(p, ProgramEdit{}, o);
+  EXPECT_EQ(text, "%\nO1234\n(objective nd [tool tip only], gain 1)\nG0 X1\nM30\n%\n");
+  EXPECT_TRUE(nc::parse("t.nc", text).ok());
 }
 
 TEST(Emit, EditedProgramReparsesToTheNewValues) {

@@ -55,7 +55,8 @@ class ProgramEdit {
 inline constexpr const char* kInsertMarker = "(ndcomp: inserted)";
 
 struct EmitOptions {
-  /// Lines of the header comment (written as `(text)` after the program's opening `%`/O lines);
+  /// Lines of the header comment (written as `(text)` after the program's opening `%`/O lines,
+  /// parentheses in the text as brackets);
   /// none by default, so that an unedited program comes out byte-identical.
   std::vector<std::string> header;
   /// Edited values get at least this many decimals (the source's own count otherwise).
