@@ -113,9 +113,14 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"largest_correction_mm", i.largest_correction_mm},
                                  {"largest_turn_deg", units::rad_to_deg(i.largest_turn_rad)},
                                  {"capped", i.capped},
+                                 {"at_limit", i.at_limit},
                                  {"inserted", i.inserted}});
     }
     table += "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
+    if (const comp::Iteration& b = c->iterations[c->best]; b.capped > 0 || b.at_limit > 0) {
+      table += fmt::format("  written: {} points held at the cap ({} mm, {} deg), {} held back at an axis limit\n",
+                           b.capped, o->settings.cap_mm, o->cap_deg, b.at_limit);
+    }
     auto out = OutputFile::open(o->output, {.protected_input = o->program});
     Expected<bool> written = out ? out->write(text) : Expected<bool>{Error{out.error()}};
     if (written) written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", o->program);

@@ -92,10 +92,9 @@ Runner add_identify_command(CLI::App& app) {
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name: the "
                                               "starting values")->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Machine file with the fitted values")->required();
-  cmd->add_option("--fit", o->fit, "Servo keys to fit (default: position_gain, "
-                                   "velocity_feedforward, acceleration_feedforward, load_mass or "
-                                   "load_inertia, coulomb_friction, viscous_friction)")
-      ->delimiter(',');
+  std::string defaults;  // from the library's list, so that the help cannot drift from it
+  for (const std::string_view key : pred::default_fit_keys()) defaults += (defaults.empty() ? "" : ", ") + std::string(key);
+  cmd->add_option("--fit", o->fit, "Servo keys to fit (default: " + defaults + ")")->delimiter(',');
   cmd->add_option("--starts", o->starts, "Starting points of the fit (the file's values, then "
                                          "scaled by 0.5, 2, 0.75, 1.5)")
       ->check(CLI::Range(1, 5))->capture_default_str();

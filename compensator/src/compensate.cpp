@@ -16,6 +16,7 @@ namespace {
 
 using est::Vec3;
 
+constexpr int kLimitHalvings = 20;  // of a correction that would take an axis beyond its limit
 constexpr double kTurnDamping = 0.05;  // of the rotary axes' least squares: at most 10x the turn where singular
 
 /// A point of the program that the correction moves: the end of a linear feed move, or a point
@@ -30,6 +31,7 @@ struct Node {
   est::PathPosition place;                        ///< where it lies along the ideal path
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
   Vec3 turn = Vec3::Zero();                       ///< added to the programmed tool axis (then made unit)
+  bool at_limit = false;                          ///< its correction was held back at an axis limit
 };
 
 /// A vector field along each run of the ideal path, by length along it: the errors for
@@ -135,11 +137,9 @@ Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, con
   return n;
 }
 
-/// The corrected end of a node's move piece in the move's work coordinates (X Y Z, and the
-/// rotary axes where the tool axis is turned or the node is inserted), or why the corrected
-/// pose is out of reach.
-Expected<nc::AxisVector> corrected_end(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
-                                       const Node& n) {
+/// The machine axes of a node's corrected pose: X Y Z for the corrected tool tip, the rotary
+/// axes as programmed or turned; or why the pose is out of reach.
+Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Move& mv, const Node& n) {
   kin::JointVector target = n.q;
   const bool turned = !n.turn.isZero();
   Vec3 axis = n.pose.axis;
@@ -155,16 +155,22 @@ Expected<nc::AxisVector> corrected_end(const kin::Machine& m, const nc::Toolpath
   }
   if (turned || (mv.tool_length != nc::ToolLength::kRtcp && !n.correction.isZero())) {
     kin::InverseOptions io;
-    io.check_limits = false;  // build_path checks the corrected program's limits
+    io.check_limits = false;  // the step keeps the axes within their limits
     const auto sol = kin::inverse(m, {n.pose.tip + n.correction, axis}, target, io);
     if (!sol) return Error{sol.error()};
     target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed, or as turned above
   }
-  if (mv.tool_length == nc::ToolLength::kRtcp) target.head<3>() = n.pose.tip + n.correction;  // X Y Z: the tool tip
+  return target;
+}
+
+/// A node's move piece ending at machine axes q, in the move's work coordinates (X Y Z as
+/// programmed under RTCP: the tool tip; the rotary axes where turned or inside a move).
+nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& n, kin::JointVector q) {
+  if (mv.tool_length == nc::ToolLength::kRtcp) q.head<3>() = n.pose.tip + n.correction;
   nc::AxisVector end = mv.end;
   const auto& origin = tp.frames[mv.frame].origin;
   for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (k < 3 || turned || n.fraction < 1) end[static_cast<std::size_t>(k)] = target[k] - origin[static_cast<std::size_t>(k)];
+    if (k < 3 || !n.turn.isZero() || n.fraction < 1) end[static_cast<std::size_t>(k)] = q[k] - origin[static_cast<std::size_t>(k)];
   }
   return end;
 }
@@ -219,9 +225,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       double from = 0;
       for (; k < nodes.size() && nodes[k].move == i; ++k) {
         nc::Move mv = tp.moves[i];
-        auto end = corrected_end(m, tp, mv, nodes[k]);
-        if (!end) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), end.error())};
-        mv.end = *end;
+        auto q = corrected_axes(m, mv, nodes[k]);
+        if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
+        mv.end = move_end(tp, mv, nodes[k], *q);
         if (mv.feed_mode == nc::FeedMode::kInverseTime) mv.feed /= nodes[k].fraction - from;  // same time
         from = nodes[k].fraction;
         at.push_back(out.moves.size());
@@ -265,6 +271,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       it.largest_turn_rad = std::max(it.largest_turn_rad, n.turn.norm());
       it.capped += n.correction.norm() >= options.cap_mm - 1e-12 || n.turn.norm() >= options.cap_rad - 1e-12 ? 1 : 0;
       it.inserted += n.fraction < 1 ? 1 : 0;
+      it.at_limit += n.at_limit ? 1 : 0;
     }
     out.iterations.push_back(it);
     const double objective = options.objective == Objective::kNd ? it.nd_max : it.classic_max;
@@ -369,6 +376,21 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       n.turn -= n.turn.dot(n.pose.axis) * n.pose.axis;  // a turn, not a stretch, of the axis
       if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
       if (n.turn.norm() > options.cap_rad) n.turn *= options.cap_rad / n.turn.norm();
+      // Never beyond an axis limit: a correction that would take an axis there is halved until
+      // it does not (and counted).
+      n.at_limit = false;
+      for (int halving = 0;; ++halving) {
+        const auto q = corrected_axes(m, tp.moves[n.move], n);
+        if (q && !m.limit_violation(*q)) break;
+        n.at_limit = true;
+        if (halving == kLimitHalvings) {
+          n.correction.setZero();
+          n.turn.setZero();
+          break;
+        }
+        n.correction *= 0.5;
+        n.turn *= 0.5;
+      }
     }
   }
   // The corrected words, from the moves predicted: X Y Z of every corrected end point (and F

@@ -15,6 +15,7 @@ namespace ndcomp::pred {
 namespace {
 
 constexpr int kStartIterations = 8;  // of each start's short fit
+constexpr double kUnstableResidual = 1e12;  // um or urad (1000 km): no drive that follows at all
 
 /// Residual units: um on linear axes, urad on rotary ones, so that one robust scale fits both.
 double residual_scale(bool rotary) { return rotary ? 1e6 : 1e3; }
@@ -64,9 +65,10 @@ struct Residual {
   std::size_t count;
   bool operator()(double const* const* x, double* r) const {
     problem->residuals(problem->with(x[0]), r, count);
-    // A drive driven unstable by a trial step: tell the solver the step failed.
+    // A drive driven unstable by a trial step: tell the solver the step failed (before the
+    // residuals overflow: their differences would make Ceres print the whole block).
     for (std::size_t j = 0; j < count; ++j) {
-      if (!std::isfinite(r[j])) return false;
+      if (!(std::fabs(r[j]) < kUnstableResidual)) return false;
     }
     return true;
   }
@@ -160,12 +162,26 @@ AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int
       }
     }
   }
-  const Solved final_fit = solve(problem, n, best, lo, hi, options.max_iterations, options.robust_scale);
-  const int best_iterations = final_fit.iterations;
-  fit.iterations = best_iterations;
+  // The whole log from the best start; should that end worse than the file's values (a start
+  // good on the first part of the log may drive the axis unstable later: 0.11 -> 34 mm was
+  // seen), from the file's values; and never a fit worse than them.
+  auto finish = [&](std::vector<double>& x) {
+    fit.iterations = solve(problem, n, x, lo, hi, options.max_iterations, options.robust_scale).iterations;
+    problem.residuals(problem.with(x.data()), r.data(), n);
+    return rms(r, residual_scale(problem.rotary));
+  };
+  fit.rms = finish(best);
+  if (!(fit.rms <= fit.rms_start) && best != x0) {
+    best = x0;
+    fit.rms = finish(best);
+  }
+  if (!(fit.rms <= fit.rms_start)) {
+    best = x0;
+    fit.iterations = 0;
+    fit.rms = fit.rms_start;
+  }
   fit.fitted = problem.with(best.data());
   problem.residuals(fit.fitted, r.data(), n);
-  fit.rms = rms(r, residual_scale(problem.rotary));
 
   // Uncertainty from the Jacobian at the optimum: cov = s^2 (J^T J)^-1 with s^2 the residual
   // variance; directions of J^T J with eigenvalues below 1e-12 of the largest are not determined

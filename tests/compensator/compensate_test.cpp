@@ -169,3 +169,145 @@ TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
 
 }  // namespace
 }  // namespace ndcomp::comp
+
+namespace ndcomp::comp {
+namespace {
+
+/// Lines of a text.
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+TEST(Compensate, CorrectionsStayWithinTheAxisLimits) {
+  // A 48-gon of radius 20 mm whose rightmost vertex is at X = 300 mm, the ab-table's X limit: the
+  // servo lag cuts inside the curve, so the correction pushes outwards, beyond the limit there.
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  std::string text = "G21 G90 G94 G17\nG00 X300 Y0 Z-100 A0 B0\n";
+  for (int i = 1; i <= 48; ++i) {
+    const double a = 2 * M_PI * i / 48;
+    text += fmt::format("G01 X{:.4f} Y{:.4f} F6000\n", std::min(300.0, 280 + 20 * std::cos(a)), 20 * std::sin(a));
+  }
+  text += "M30\n";
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  const auto c = compensate(original.parsed.program, original.tp(), m);
+  ASSERT_TRUE(c) << c.error();
+  const Iteration& best = c->iterations[c->best];
+  EXPECT_GT(best.at_limit, 0u);  // held back, and said so
+  EXPECT_LT(best.nd_max, 0.7 * c->iterations[0].nd_max);  // measured: 6.3 -> 3.5 um (the vertices' blends stay)
+  for (const nc::Move& mv : c->toolpath.moves) EXPECT_LE(mv.end[nc::kX], 300 + 1e-9);
+  // The written program, too (its words rounded as the program's), and it is not refused.
+  const test::Resolved again = test::run(emit::emit(original.parsed.program, c->edit));
+  ASSERT_TRUE(again.ok()) << again.messages();
+  for (const nc::Move& mv : again.tp().moves) EXPECT_LE(mv.end[nc::kX], 300 + 1e-9);
+  EXPECT_TRUE(pred::build_path(again.parsed.program, again.tp(), m));
+}
+
+TEST(Compensate, CappedCorrectionsChangeOnlyCoordinatesAndWithinTheCap) {
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const std::string text = test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc");
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  for (const bool tip_only : {true, false}) {
+    CompensateOptions options;
+    options.cap_mm = 0.05;  // below the 0.2 mm the S-path needs
+    options.cap_rad = 0.1 * M_PI / 180;
+    options.correct_orientation = !tip_only;
+    options.iterations = 2;
+    options.insert_tolerance_mm = 0;  // block for block, to compare them
+    const auto c = compensate(original.parsed.program, original.tp(), m, options);
+    ASSERT_TRUE(c) << c.error();
+    EXPECT_GT(c->iterations[c->best].capped, 0u);
+    const std::string corrected = emit::emit(original.parsed.program, c->edit);
+    const test::Resolved again = test::run(corrected);
+    ASSERT_TRUE(again.ok()) << again.messages();
+    ASSERT_EQ(again.tp().moves.size(), original.tp().moves.size());
+    double largest = 0, largest_turn = 0;
+    for (std::size_t i = 0; i < original.tp().moves.size(); ++i) {
+      const nc::Move &a = original.tp().moves[i], &b = again.tp().moves[i];
+      kin::JointVector qa = kin::JointVector::Zero(), qb = qa;
+      for (int k = 0; k < kin::kAxisCount; ++k) qa[k] = a.end[k], qb[k] = b.end[k];
+      // The tool tip in the workpiece, and its axis.
+      largest = std::max(largest, (kin::forward(m, qb).tip - kin::forward(m, qa).tip).norm());
+      largest_turn = std::max(largest_turn, est::angle_between(kin::forward(m, qa).axis, kin::forward(m, qb).axis));
+      if (tip_only) {
+        EXPECT_EQ(qa.tail<3>(), qb.tail<3>()) << "block " << i;
+      }
+      EXPECT_EQ(a.feed, b.feed) << "block " << i;
+    }
+    EXPECT_LE(largest, 0.05 + 1e-6) << tip_only;  // the words' 7 decimals
+    EXPECT_LE(largest_turn, 0.1 * M_PI / 180 + 1e-6) << tip_only;
+    EXPECT_GT(largest, 0.04) << tip_only;
+    // Every line but the header and the coordinates as it was.
+    const auto la = lines_of(text), lb = lines_of(corrected);
+    ASSERT_EQ(lb.size(), la.size());
+    const std::regex coordinates("[XYZAB]-?[0-9.]+");
+    for (std::size_t i = 0; i < la.size(); ++i) {
+      EXPECT_EQ(std::regex_replace(la[i], coordinates, "#"), std::regex_replace(lb[i], coordinates, "#")) << i;
+    }
+  }
+}
+
+TEST(Compensate, SharpCornersAreStopsAndStayWhereTheyAre) {
+  // A square with bowed sides (2 mm sagitta, 12 points a side) at F6000: each corner turns by
+  // more than the interpolator's corner angle, so the machine stops there and meets it at rest;
+  // classic keeps the corners on the programmed path and corrects the sides between them.
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  std::string text = "G21 G90 G94 G17\nG00 X0 Y0 Z-100 A10 B10\n";
+  const Eigen::Vector2d corner[] = {{0, 0}, {20, 0}, {20, 20}, {0, 20}, {0, 0}};
+  for (int side = 0; side < 4; ++side) {
+    const Eigen::Vector2d d = corner[side + 1] - corner[side], outward(d.y() / 20, -d.x() / 20);
+    for (int i = 1; i <= 12; ++i) {
+      const double u = i / 12.0;
+      const Eigen::Vector2d p = corner[side] + u * d + 8 * u * (1 - u) * outward;
+      text += fmt::format("G01 X{:.4f} Y{:.4f} F6000\n", p.x(), p.y());
+    }
+  }
+  text += "M30\n";
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.objective = Objective::kClassic;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_LT(c->iterations[c->best].classic_max, 0.5 * c->iterations[0].classic_max);
+  // The corners (every twelfth feed move, and the rapid's end) end where they were programmed.
+  const auto path = pred::build_path(original.parsed.program, original.tp(), m);
+  ASSERT_TRUE(path);
+  std::size_t stops = 0;
+  for (const pred::Segment& g : path->segments) {
+    if (!g.stop_at_end) continue;
+    ++stops;
+    const nc::Move& a = original.tp().moves[g.move];
+    const nc::Move* last = nullptr;  // the block's last piece (inserted points split a block)
+    for (const nc::Move& b : c->toolpath.moves) last = b.block == a.block ? &b : last;
+    ASSERT_NE(last, nullptr);
+    for (int axis = 0; axis < kin::kAxisCount; ++axis) EXPECT_EQ(last->end[axis], a.end[axis]) << a.block;
+  }
+  EXPECT_EQ(stops, 5u);
+  EXPECT_TRUE(test::run(emit::emit(original.parsed.program, c->edit)).ok());
+}
+
+TEST(Compensate, CorpusFiveAxisProgramCompensates) {
+  // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
+  // tilted A; it compensates without error, reads back, and is never written worse.
+  const auto path = test::corpus_dir() / "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
+                                         "xyzac_switchkins_test_2.ngc";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
+  const test::Resolved original = test::run(test::slurp(path), {}, path.string());
+  ASSERT_TRUE(original.ok()) << original.messages();
+  const kin::Machine m = *kin::load_machine("ac-table").machine;
+  CompensateOptions options;
+  options.iterations = 2;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  const test::Resolved again = test::run(emit::emit(original.parsed.program, c->edit));
+  ASSERT_TRUE(again.ok()) << again.messages();
+  EXPECT_LE(c->iterations[c->best].nd_max, c->iterations[0].nd_max);
+}
+
+}  // namespace
+}  // namespace ndcomp::comp

@@ -123,6 +123,7 @@ TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
     ASSERT_EQ(id->axes.size(), 5u);
     for (const AxisFit& a : id->axes) {
       const char axis = kin::kAxisLetters[a.axis];
+      EXPECT_LE(a.rms, a.rms_start) << program << " " << axis;  // never a fit worse than the file's values
       // The residual is the noise: 1 um, or 1e-5 rad.
       EXPECT_NEAR(a.rms, kin::is_rotary(a.axis) ? 1e-5 : 1e-3, kin::is_rotary(a.axis) ? 1e-6 : 1e-4)
           << program << " " << axis;

@@ -46,6 +46,7 @@ struct Iteration {
   double largest_correction_mm = 0;
   double largest_turn_rad = 0;   ///< of the tool axis
   std::size_t capped = 0;        ///< points held at the cap
+  std::size_t at_limit = 0;      ///< points whose correction was reduced to keep an axis within its limits
   std::size_t inserted = 0;      ///< points inserted so far
 };
 
@@ -57,8 +58,8 @@ struct Compensation {
   std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
 };
 
-/// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach or an
-/// axis limit, and for programs the emitter cannot yet write corrected values for (G20, G91).
+/// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach, and
+/// for programs the emitter cannot yet write corrected values for (G20, G91).
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options = {});
 
