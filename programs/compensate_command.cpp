@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "ndcomp/core/progress.hpp"
 #include "commands.hpp"
 #include "ndcomp/compensator/compensate.hpp"
 #include "ndcomp/core/files.hpp"
@@ -23,6 +24,7 @@ Runner add_compensate_command(CLI::App& app) {
     std::string objective = "nd";
     double cap_deg = 2.0;
     bool tip_only = false;
+    bool quiet = false;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -57,6 +59,7 @@ Runner add_compensate_command(CLI::App& app) {
                   "on the drives and on a machine unlike its model, shorter follows finer features")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--summary", o->summary, "Summary JSON");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no table");
   o->read.add_to(*cmd);
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
@@ -66,7 +69,13 @@ Runner add_compensate_command(CLI::App& app) {
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic : comp::Objective::kNd;
     o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
     o->settings.correct_orientation = !o->tip_only;
-    const auto c = comp::compensate(loaded->program, loaded->toolpath, *machine, o->settings);
+    const auto c = [&] {
+      Progress progress("compensate", o->quiet);  // erased before anything else is printed
+      o->settings.progress = [&](std::size_t k, std::size_t most) {
+        if (progress.due()) progress.show(fmt::format("prediction {} of at most {}", k + 1, most + 1));
+      };
+      return comp::compensate(loaded->program, loaded->toolpath, *machine, o->settings);
+    }();
     if (!c) {
       report(c.error());
       return kExitBadInput;
@@ -128,7 +137,7 @@ Runner add_compensate_command(CLI::App& app) {
       report(written.error());
       return kExitBadInput;
     }
-    (o->output == "-" ? std::cerr : std::cout) << table;
+    if (!o->quiet) (o->output == "-" ? std::cerr : std::cout) << table;
     return kExitOk;
   };
 }

@@ -274,6 +274,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       it.at_limit += n.at_limit ? 1 : 0;
     }
     out.iterations.push_back(it);
+    if (options.progress) options.progress(out.iterations.size() - 1, static_cast<std::size_t>(options.iterations));
     const double objective = options.objective == Objective::kNd ? it.nd_max : it.classic_max;
     if (objective < best_objective) {
       best_objective = objective;

@@ -466,9 +466,18 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   EXPECT_EQ(shown.find("simulate: "), std::string::npos) << shown;
   EXPECT_EQ(shown.find("samples of 1 ms"), std::string::npos) << shown;
   EXPECT_EQ(test::slurp(path("u.csv")), test::slurp(path("t.csv")));
+  // Compensate: a line per prediction, erased before the table; --quiet: neither.
+  const std::string compensate = fmt::format("compensate examples/s-path.nc --iterations 2 -o '{}'", path("c.nc"));
+  shown = on_terminal(compensate);
+  EXPECT_NE(shown.find("\rcompensate: prediction 1 of at most 3\033[K"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("\r\033[Kexamples/s-path.nc: "), std::string::npos) << shown;
+  shown = on_terminal(compensate + " --quiet");
+  EXPECT_EQ(shown.find("compensate: "), std::string::npos) << shown;
+  EXPECT_EQ(shown.find("ND MAX"), std::string::npos) << shown;
   // Not a terminal (the other tests): no progress line, the summary alone.
   const RunResult r = ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("v.csv")));
   EXPECT_EQ(r.err.find("simulate: "), std::string::npos) << r.err;
+  EXPECT_EQ(ndcomp(compensate).err.find("compensate: "), std::string::npos);
 }
 
 TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {

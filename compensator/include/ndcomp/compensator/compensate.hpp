@@ -5,6 +5,7 @@
 /// servo lag is taken care of by the path parameter, not by time), re-predict, and repeat.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "ndcomp/core/expected.hpp"
@@ -36,6 +37,8 @@ struct CompensateOptions {
   /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
   double insert_tolerance_mm = 0.001;
   double insert_spacing_mm = 0.02;
+  /// Called after each prediction with its index and the most there will be.
+  std::function<void(std::size_t iteration, std::size_t most)> progress;
 };
 
 /// Figures of one prediction (iteration 0: the original program).
