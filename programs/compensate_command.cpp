@@ -58,6 +58,9 @@ Runner add_compensate_command(CLI::App& app) {
                   "Half-width of the triangular average of each step along the path [mm]: longer is gentler "
                   "on the drives and on a machine unlike its model, shorter follows finer features")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_flag("--invert-tracking", o->settings.invert_tracking,
+                "Move each point by the whole tracking error (lag along the path included) instead of the "
+                "contour error: for comparison");
   cmd->add_option("--summary", o->summary, "Summary JSON");
   cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no table");
   o->read.add_to(*cmd);

@@ -243,6 +243,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   double best_objective = std::numeric_limits<double>::infinity();
   double gain = options.gain;
   est::ToolSamples best_samples;
+  std::vector<Vec3> reference_tips;  // the original program's command tool tips, in time
   est::RigidTransform target;  // identity
   std::vector<std::size_t> at, best_at;
   for (int iteration = 0; iteration <= options.iterations; ++iteration) {
@@ -282,6 +283,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       best = nodes;
       best_at = at;
       out.toolpath = std::move(*corrected);
+      if (iteration == 0) reference_tips = samples.command;
       best_samples = std::move(samples);
       // The target: the ideal path itself (classic), or placed where this prediction fits it
       // best (ND). Measured against holding the uncompensated path's placement: S-path ND MAX
@@ -301,7 +303,11 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const std::vector<est::Deviation> dev = est::deviations(ideal, best_samples.actual, target);
     const Eigen::Matrix3d rotation = target.rotation();
     const ErrorProfile profile(ideal.runs(), dev.size(), [&](std::size_t i) {
-      return std::pair{ideal.position(dev[i].foot), dev[i].e};
+      if (!options.invert_tracking) return std::pair{ideal.position(dev[i].foot), dev[i].e};
+      // The whole tracking error instead: to where the original program's command was at that
+      // time (for the comparison the issue asks for; lag along the path included).
+      const Vec3& reference = reference_tips[std::min(i, reference_tips.size() - 1)];
+      return std::pair{ideal.position(dev[i].foot), Vec3(reference - best_samples.actual[i])};
     });
     const ErrorProfile turns(ideal.runs(), options.correct_orientation ? dev.size() : 0, [&](std::size_t i) {
       const est::Foot& f = dev[i].foot;

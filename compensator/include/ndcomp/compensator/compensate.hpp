@@ -32,6 +32,9 @@ struct CompensateOptions {
   /// alone (the rotary axes as programmed).
   bool correct_orientation = true;
   double turn_gain = 0.5;      ///< the tool axis' step as a share of the tool tip's
+  /// Move each point by the whole tracking error found there (to the original command at that
+  /// time, the lag along the path included) instead of the contour error: for comparison.
+  bool invert_tracking = false;
   double smoothing_mm = 0.2;   ///< half-width of the triangular average of the step along the path
   /// A point is inserted inside a move where the error between its nodes strays from a straight
   /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
