@@ -7,9 +7,11 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "ndcomp/core/files.hpp"
 
 int main(int argc, char** argv) {
   using namespace ndcomp::cli;
+  ndcomp::remove_outputs_on_interrupt();
   CLI::App app{"ndcomp: predicts how a five-axis machine moves, measures the datum-free (ND) "
                "contouring error and corrects the NC program offline",
                "ndcomp"};

@@ -3,11 +3,15 @@
 #include "ndcomp/core/memory.hpp"
 
 #include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -17,6 +21,48 @@
 #include <sstream>
 
 namespace ndcomp {
+
+namespace {
+
+// The temporary files not yet committed, in fixed storage so that a signal handler may read
+// them (async-signal-safe: no allocation, no locks; only the main thread writes outputs).
+constexpr std::size_t kMaxTemporaries = 8;
+std::array<std::array<char, PATH_MAX>, kMaxTemporaries> g_temporaries{};
+std::array<volatile std::sig_atomic_t, kMaxTemporaries> g_live{};
+
+int register_temporary(const std::string& path) {
+  if (path.size() >= PATH_MAX) return -1;
+  for (std::size_t i = 0; i < kMaxTemporaries; ++i) {
+    if (g_live[i]) continue;
+    std::memcpy(g_temporaries[i].data(), path.c_str(), path.size() + 1);
+    g_live[i] = 1;
+    return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void release_temporary(int slot) {
+  if (slot >= 0) g_live[static_cast<std::size_t>(slot)] = 0;
+}
+
+extern "C" void remove_temporaries_and_exit(int signal_number) {
+  for (std::size_t i = 0; i < kMaxTemporaries; ++i) {
+    if (g_live[i]) ::unlink(g_temporaries[i].data());
+  }
+  static constexpr char kMessage[] = "\nndcomp: interrupted; unfinished output files removed, the input untouched\n";
+  [[maybe_unused]] const ssize_t n = ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+  ::_exit(128 + signal_number);
+}
+
+}  // namespace
+
+void remove_outputs_on_interrupt() {
+  struct sigaction action {};
+  action.sa_handler = remove_temporaries_and_exit;
+  sigemptyset(&action.sa_mask);
+  for (const int s : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(s, &action, nullptr);
+}
+
 namespace {
 
 std::string errno_text() { return std::strerror(errno); }
@@ -103,18 +149,21 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
     return Error{fmt::format("{}: error: cannot create output: {}", path, errno_text())};
   }
   f.mode_ = Mode::kTemporary;
+  f.slot_ = register_temporary(f.temporary_);
   return f;
 }
 
 OutputFile::OutputFile(OutputFile&& o) noexcept
-    : path_(std::move(o.path_)), temporary_(std::move(o.temporary_)), fd_(o.fd_), mode_(o.mode_) {
+    : path_(std::move(o.path_)), temporary_(std::move(o.temporary_)), fd_(o.fd_), mode_(o.mode_), slot_(o.slot_) {
   o.fd_ = -1;
   o.temporary_.clear();
+  o.slot_ = -1;
 }
 
 OutputFile::~OutputFile() {
   if (fd_ >= 0) ::close(fd_);
   if (!temporary_.empty()) ::unlink(temporary_.c_str());  // not committed: leave nothing
+  release_temporary(slot_);
 }
 
 Expected<bool> OutputFile::write(std::string_view piece) {
@@ -154,7 +203,11 @@ Expected<bool> OutputFile::commit() {
       ok = false;
       reason = errno_text();
     }
-    if (ok) temporary_.clear();  // it is the output now
+    if (ok) {
+      temporary_.clear();  // it is the output now
+      release_temporary(slot_);
+      slot_ = -1;
+    }
   }
   if (!ok) return Error{fmt::format("{}: error: cannot write output: {}", path_, reason)};
   return true;

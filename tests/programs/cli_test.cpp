@@ -440,6 +440,29 @@ TEST_F(Cli, EstimateTakesToolTipColumnsOrAxisColumns) {
   EXPECT_GT(a["classic_mm"]["max"].get<double>(), 0.01);
 }
 
+TEST_F(Cli, InterruptLeavesNoPartialOrTemporaryFile) {
+  // A program long enough that the trace is still being written when the signal comes: sent
+  // once the temporary output exists, it must be gone afterwards, with a message and 128 + n.
+  std::string program = "G21 G90 G94 G17\nG00 X0 Y0 Z0 A0 B0\n";
+  for (int i = 0; i < 100000; ++i) {
+    program += fmt::format("G01 X{:.3f} Y{:.3f} F3000\n", 20 * std::cos(i * 0.01), 20 * std::sin(i * 0.01));
+  }
+  std::filesystem::create_directory(path("out"));
+  write("big.nc", program);
+  for (const char* signal : {"INT", "TERM"}) {
+    const std::string cmd = fmt::format(
+        "'{0}' simulate '{1}' -o '{2}/t.csv' 2>'{3}' & pid=$!; n=0; "
+        "while ! ls '{2}'/.t.csv.ndcomp-* >/dev/null 2>&1 && [ $n -lt 600 ]; do sleep 0.05; n=$((n+1)); done; "
+        "ls '{2}'/.t.csv.ndcomp-* >/dev/null 2>&1 && seen=1; kill -{4} $pid; wait $pid; echo $? $seen >'{5}'",
+        NDCOMP_EXE, path("big.nc"), path("out"), path("err.txt"), signal, path("rc.txt"));
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    EXPECT_EQ(test::slurp(path("rc.txt")), std::string(signal) == "INT" ? "130 1\n" : "143 1\n") << signal;
+    EXPECT_NE(test::slurp(path("err.txt")).find("ndcomp: interrupted; unfinished output files removed"), std::string::npos);
+    EXPECT_TRUE(std::filesystem::is_empty(path("out"))) << signal;
+  }
+  EXPECT_EQ(test::slurp(path("big.nc")), program);  // the input untouched
+}
+
 TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("t.csv"))).code, 0);
   // A pseudo-terminal from script(1): the line is drawn, then erased before the table.

@@ -46,6 +46,12 @@ class OutputFile {
   std::string path_, temporary_;
   int fd_ = -1;
   Mode mode_ = Mode::kStdout;
+  int slot_ = -1;  ///< in the registry remove_outputs_on_interrupt reads
 };
+
+/// On SIGINT, SIGTERM and SIGHUP: remove every output file's temporary not yet committed, say
+/// so on stderr and exit with 128 + the signal, so that an interrupted command leaves neither a
+/// partial nor a temporary file (committed outputs stay; inputs are never written).
+void remove_outputs_on_interrupt();
 
 }  // namespace ndcomp
