@@ -2,4 +2,4 @@ add_executable(ndcomp ndcomp.cpp cli_support.cpp check_command.cpp compensate_co
                estimate_command.cpp identify_command.cpp simulate_command.cpp testpiece_command.cpp)
 target_compile_definitions(ndcomp PRIVATE NDCOMP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(ndcomp PRIVATE ndcomp::parser ndcomp::emitter ndcomp::kinematics ndcomp::testpiece ndcomp::predictor ndcomp::estimator ndcomp::compensator CLI11::CLI11 fmt::fmt
-                      nlohmann_json::nlohmann_json ndcomp_warnings)
+                      nlohmann_json::nlohmann_json TBB::tbb ndcomp_warnings)

@@ -2,6 +2,8 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 #include <exception>
 #include <iostream>
 
@@ -17,6 +19,9 @@ int main(int argc, char** argv) {
                "ndcomp"};
   app.set_version_flag("--version", std::string("ndcomp ") + kVersion);
   app.require_subcommand(1);
+  unsigned threads = 0;
+  app.add_option("--threads", threads, "Worker threads (0: every core); the outputs do not depend on it")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   const Runner check = add_check_command(app);
   const Runner compensate = add_compensate_command(app);
   const Runner diff = add_diff_command(app);
@@ -30,6 +35,8 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;
   }
+  const tbb::global_control workers(tbb::global_control::max_allowed_parallelism,
+                                    threads > 0 ? threads : tbb::info::default_concurrency());
   try {
     if (app.got_subcommand("check")) return check();
     if (app.got_subcommand("compensate")) return compensate();

@@ -131,6 +131,28 @@ TEST_F(Cli, OutputsAreDeterministic) {
   }
 }
 
+TEST_F(Cli, OutputsDoNotDependOnTheThreadCount) {
+  // identify fits its axes in parallel; the others run on one thread today. One worker and
+  // every core: the same files, byte for byte.
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/five_axis_demo.nc -o '{}' -q", path("log.csv"))).code, 0);
+  for (const char* threads : {"1", "0"}) {
+    const std::string t(threads);
+    RunResult r = ndcomp(fmt::format("--threads {} identify '{}' -o '{}' --starts 1 --fit position_gain,velocity_feedforward", t, path("log.csv"), path("id" + t + ".toml")));
+    ASSERT_EQ(r.code, 0) << r.err;
+    r = ndcomp(fmt::format("--threads {} compensate examples/s-path.nc --iterations 1 -q -o '{}' --summary '{}'", t,
+                           path("c" + t + ".nc"), path("c" + t + ".json")));
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  for (const char* name : {"id", "c"}) {
+    for (const char* ext : {".toml", ".nc", ".json"}) {
+      const std::string a = path(std::string(name) + "1" + ext), b = path(std::string(name) + "0" + ext);
+      if (!fs::exists(a)) continue;
+      EXPECT_EQ(test::slurp(a), test::slurp(b)) << a;
+      EXPECT_GT(test::slurp(a).size(), 100u) << a;
+    }
+  }
+}
+
 TEST_F(Cli, ReadmeCliReferenceMatchesHelp) {
   const std::string readme = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "README.md");
   // Every subcommand that `ndcomp --help` lists (scripts/update-cli-reference.py rewrites it).
