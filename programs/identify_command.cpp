@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "ndcomp/core/progress.hpp"
 #include "commands.hpp"
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/core/units.hpp"
@@ -82,6 +83,7 @@ Runner add_identify_command(CLI::App& app) {
     std::vector<std::string> fit;
     int starts = 3;
     bool json = false;
+    bool quiet = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("identify", "Fit each axis' servo parameters to a log of "
@@ -99,6 +101,7 @@ Runner add_identify_command(CLI::App& app) {
                                          "scaled by 0.5, 2, 0.75, 1.5)")
       ->check(CLI::Range(1, 5))->capture_default_str();
   cmd->add_flag("--json", o->json, "Print the fit as JSON (schema in the README)");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal");
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -117,7 +120,13 @@ Runner add_identify_command(CLI::App& app) {
     pred::IdentifyOptions options;
     options.keys = o->fit;
     options.starts = o->starts;
-    const auto id = pred::identify(*machine, *log, options);
+    const auto id = [&] {
+      Progress progress("identify", o->quiet);  // erased before anything else is printed
+      options.progress = [&](std::size_t done, std::size_t axes) {
+        if (progress.due()) progress.show(fmt::format("{} of {} axes fitted", done, axes));
+      };
+      return pred::identify(*machine, *log, options);
+    }();
     if (!id) {
       report(id.error());
       return kExitBadInput;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "ndcomp/core/units.hpp"
 
@@ -319,8 +320,15 @@ Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log,
                              "columns of moving axes that have a servo table in machine {}{}",
                              log.file, m.name, why)};
   }
+  std::mutex progress_lock;  // the axes finish on worker threads
+  std::size_t done = 0;
+  if (options.progress) options.progress(0, problems.size());
   tbb::parallel_for(std::size_t{0}, problems.size(), [&](std::size_t i) {
     id.axes[i] = fit_axis(problems[i], options, id.axes[i].axis);
+    if (options.progress) {
+      const std::lock_guard<std::mutex> hold(progress_lock);
+      options.progress(++done, problems.size());
+    }
   });
   return id;
 }

@@ -519,6 +519,11 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   shown = on_terminal(compensate + " --quiet");
   EXPECT_EQ(shown.find("compensate: "), std::string::npos) << shown;
   EXPECT_EQ(shown.find("ND MAX"), std::string::npos) << shown;
+  // Identify: a line as its axes finish; --quiet: none.
+  const std::string identify = fmt::format("identify '{}' -o '{}' --starts 1 --fit position_gain", path("t.csv"), path("i.toml"));
+  shown = on_terminal(identify);
+  EXPECT_NE(shown.find("\ridentify: 0 of 5 axes fitted\033[K"), std::string::npos) << shown;
+  EXPECT_EQ(on_terminal(identify + " --quiet").find("identify: "), std::string::npos);
   // Not a terminal (the other tests): no progress line, the summary alone.
   const RunResult r = ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("v.csv")));
   EXPECT_EQ(r.err.find("simulate: "), std::string::npos) << r.err;

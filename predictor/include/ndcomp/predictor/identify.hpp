@@ -5,6 +5,7 @@
 /// (Ceres), from several starts; report the fit and write the machine file back with only the
 /// fitted values changed.
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,6 +30,8 @@ struct IdentifyOptions {
   int max_iterations = 60;
   /// Residuals beyond this many um (linear) or urad (rotary) count linearly (Huber loss).
   double robust_scale = 5.0;
+  /// Called with the axes fitted so far and their number (0 first), one call at a time.
+  std::function<void(std::size_t done, std::size_t axes)> progress;
 };
 
 struct FittedValue {
