@@ -538,6 +538,16 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   EXPECT_NE(r.out.find("  <- written"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(test::slurp(path("c.json")));
   ASSERT_EQ(j["iterations"].size(), 4u);
+  // The schema the README documents, key for key, in order.
+  auto keys = [](const nlohmann::ordered_json& o) {
+    std::string out;
+    for (const auto& [key, value] : o.items()) out += key + " ";
+    return out;
+  };
+  const auto ordered = nlohmann::ordered_json::parse(test::slurp(path("c.json")));
+  EXPECT_EQ(keys(ordered), "program machine objective points inserted best iterations ");
+  EXPECT_EQ(keys(ordered["iterations"][0]), "nd_max_mm nd_rms_mm classic_max_mm classic_rms_mm orient_max_deg orient_rms_deg "
+                                      "form_error_mm largest_correction_mm largest_turn_deg capped at_limit inserted ");
   const std::size_t best = j["best"];
   EXPECT_LT(j["iterations"][best]["nd_max_mm"].get<double>(), 0.5 * j["iterations"][0]["nd_max_mm"].get<double>());
   // The corrected program: the header comment, then the original blocks with coordinates changed.
