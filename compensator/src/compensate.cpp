@@ -283,7 +283,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       best = nodes;
       best_at = at;
       out.toolpath = std::move(*corrected);
-      if (iteration == 0) reference_tips = samples.command;
+      if (iteration == 0 && options.invert_tracking) reference_tips = samples.command;
       best_samples = std::move(samples);
       // The target: the ideal path itself (classic), or placed where this prediction fits it
       // best (ND). Measured against holding the uncompensated path's placement: S-path ND MAX

@@ -179,10 +179,10 @@ AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int
   if (!(fit.rms <= fit.rms_start)) {
     best = x0;
     fit.iterations = 0;
+    problem.residuals(problem.start, r.data(), n);
     fit.rms = fit.rms_start;
   }
-  fit.fitted = problem.with(best.data());
-  problem.residuals(fit.fitted, r.data(), n);
+  fit.fitted = problem.with(best.data());  // r: its residuals, from finish or just above
 
   // Uncertainty from the Jacobian at the optimum: cov = s^2 (J^T J)^-1 with s^2 the residual
   // variance; directions of J^T J with eigenvalues below 1e-12 of the largest are not determined
