@@ -8,6 +8,7 @@
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
+#include "ndcomp/predictor/interpolator.hpp"
 #include "ndcomp/predictor/path.hpp"
 #include "ndcomp/predictor/simulate.hpp"
 
@@ -17,6 +18,15 @@ namespace {
 using est::Vec3;
 
 constexpr int kLimitHalvings = 20;  // of a correction that would take an axis beyond its limit
+// A corrected junction must allow kSlowShare of the speed the original program passes it with;
+// where it does not, the node is drawn halfway to its neighbours' line, for at most
+// kJunctionRounds rounds per iteration.
+constexpr double kSlowShare = 0.98;
+constexpr int kJunctionRounds = 8;
+// An iteration up to kAcceptWorse times the best one's objective is stepped from (not reverted):
+// the minimax ND MAX does not fall at every step (butterfly: 94.3 % cut with 1.1, 97.0 % with
+// 1.25 and 1.5).
+constexpr double kAcceptWorse = 1.25;
 constexpr double kTurnDamping = 0.05;  // of the rotary axes' least squares: at most 10x the turn where singular
 
 /// A point of the program that the correction moves: the end of a linear feed move, or a point
@@ -228,6 +238,8 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         auto q = corrected_axes(m, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
         mv.end = move_end(tp, mv, nodes[k], *q);
+        // An M code or the program end after the block stops the motion after its last piece only.
+        if (nodes[k].fraction < 1) mv.flags &= ~nc::kStopAfter;
         if (mv.feed_mode == nc::FeedMode::kInverseTime) mv.feed /= nodes[k].fraction - from;  // same time
         from = nodes[k].fraction;
         at.push_back(out.moves.size());
@@ -238,13 +250,63 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     return out;
   };
 
+  // A node's correction within its caps and the axis limits: a correction that would take an
+  // axis beyond its limit is halved until it does not (and counted).
+  auto bound = [&](Node& n) {
+    n.turn -= n.turn.dot(n.pose.axis) * n.pose.axis;  // a turn, not a stretch, of the axis
+    if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
+    if (n.turn.norm() > options.cap_rad) n.turn *= options.cap_rad / n.turn.norm();
+    n.at_limit = false;
+    for (int halving = 0;; ++halving) {
+      const auto q = corrected_axes(m, tp.moves[n.move], n);
+      if (q && !m.limit_violation(*q)) break;
+      n.at_limit = true;
+      if (halving == kLimitHalvings) {
+        n.correction.setZero();
+        n.turn.setZero();
+        break;
+      }
+      n.correction *= 0.5;
+      n.turn *= 0.5;
+    }
+  };
+  // The speed the original program passes each node with: what its corrected junction must
+  // still allow.
+  auto original_plan = pred::plan_feed(*path, m);
+  if (!original_plan) return Error{original_plan.error()};
+  auto original_speed = [&](const Node& n) {
+    const std::size_t i = segment_of[n.move];
+    const pred::SCurve& c = original_plan->profiles[i];
+    return n.fraction >= 1 ? c.at(c.duration()).velocity : c.speed_at_position(n.fraction * path->segments[i].length);
+  };
+  // The free nodes whose corrected junction allows less speed than the original passes them
+  // with: there the correction would slow the feed (or stop it), and the changed timing changes
+  // the errors it corrects.
+  auto slowed_junctions = [&]() {
+    std::vector<std::size_t> slowed, moves;
+    auto corrected = corrected_toolpath(moves);
+    if (!corrected) return slowed;  // out of reach: the next prediction says where
+    auto cp = pred::build_path(program, *corrected, m);
+    if (!cp) return slowed;
+    std::vector<std::size_t> segment(corrected->moves.size(), cp->segments.size());
+    for (std::size_t i = 0; i < cp->segments.size(); ++i) segment[cp->segments[i].move] = i;
+    auto plan = pred::plan_feed(std::move(*cp), m);
+    if (!plan) return slowed;
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const std::size_t i = segment[moves[k]];
+      if (nodes[k].pinned || i + 1 >= plan->junction_cap.size()) continue;
+      if (plan->junction_cap[i] < kSlowShare * original_speed(nodes[k])) slowed.push_back(k);
+    }
+    return slowed;
+  };
+
   Compensation out;
   std::vector<Node> best = nodes;
   double best_objective = std::numeric_limits<double>::infinity();
   double gain = options.gain;
-  est::ToolSamples best_samples;
+  est::ToolSamples base_samples, best_samples;  // the prediction the next step is taken from; the best one
   std::vector<Vec3> reference_tips;  // the original program's command tool tips, in time
-  est::RigidTransform target;  // identity
+  est::RigidTransform target, best_target;  // identity
   std::vector<std::size_t> at, best_at;
   for (int iteration = 0; iteration <= options.iterations; ++iteration) {
     auto corrected = corrected_toolpath(at);
@@ -277,41 +339,51 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     out.iterations.push_back(it);
     if (options.progress) options.progress(out.iterations.size() - 1, static_cast<std::size_t>(options.iterations));
     const double objective = options.objective == Objective::kNd ? it.nd_max : it.classic_max;
-    if (objective < best_objective) {
+    const bool better = objective < best_objective;
+    if (better) {
       best_objective = objective;
       out.best = out.iterations.size() - 1;
       best = nodes;
       best_at = at;
       out.toolpath = std::move(*corrected);
       if (iteration == 0 && options.invert_tracking) reference_tips = samples.command;
-      best_samples = std::move(samples);
-      // The target: the ideal path itself (classic), or placed where this prediction fits it
-      // best (ND). Measured against holding the uncompensated path's placement: S-path ND MAX
-      // 0.0071 against 0.0141 mm after 8 iterations.
+    }
+    if (better || objective < kAcceptWorse * best_objective) {
+      // The next step is taken from this prediction. Its target: the ideal path itself
+      // (classic), or placed where this prediction fits it best (ND). Measured against holding
+      // the uncompensated path's placement: S-path ND MAX 0.0071 against 0.0141 mm after 8
+      // iterations.
       if (options.objective == Objective::kNd) target = e.m;
+      base_samples = std::move(samples);
+      if (better) {
+        best_samples = base_samples;
+        best_target = target;
+      }
     } else {
-      // Worse: back to the best corrections, and a smaller step from there.
+      // Much worse: back to the best corrections, and a smaller step from there.
       gain /= 2;
       if (gain < options.gain / 8) break;  // no further improvement
       nodes = best;
+      base_samples = best_samples;
+      target = best_target;
     }
     if (best_objective <= options.tolerance_mm || iteration == options.iterations) break;
 
     // Each node moves against the error found where the predicted tool passes it: towards
     // M C (ND) or towards C itself (classic).
     // And its tool axis towards the ideal one there (turned by M's rotation under ND).
-    const std::vector<est::Deviation> dev = est::deviations(ideal, best_samples.actual, target);
+    const std::vector<est::Deviation> dev = est::deviations(ideal, base_samples.actual, target);
     const Eigen::Matrix3d rotation = target.rotation();
     const ErrorProfile profile(ideal.runs(), dev.size(), [&](std::size_t i) {
       if (!options.invert_tracking) return std::pair{ideal.position(dev[i].foot), dev[i].e};
       // The whole tracking error instead: to where the original program's command was at that
       // time (for the comparison the issue asks for; lag along the path included).
       const Vec3& reference = reference_tips[std::min(i, reference_tips.size() - 1)];
-      return std::pair{ideal.position(dev[i].foot), Vec3(reference - best_samples.actual[i])};
+      return std::pair{ideal.position(dev[i].foot), Vec3(reference - base_samples.actual[i])};
     });
     const ErrorProfile turns(ideal.runs(), options.correct_orientation ? dev.size() : 0, [&](std::size_t i) {
       const est::Foot& f = dev[i].foot;
-      return std::pair{ideal.position(f), Vec3(rotation * ideal.axis(f.piece, f.u) - best_samples.actual_axis[i])};
+      return std::pair{ideal.position(f), Vec3(rotation * ideal.axis(f.piece, f.u) - base_samples.actual_axis[i])};
     });
     // Where the error between two nodes of one move bends away from the straight line between
     // its values at them by more than the tolerance, a node is inserted where it strays most:
@@ -380,23 +452,28 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         n.correction = field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
         n.turn = turn_field.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
       }
-      n.turn -= n.turn.dot(n.pose.axis) * n.pose.axis;  // a turn, not a stretch, of the axis
-      if (n.correction.norm() > options.cap_mm) n.correction *= options.cap_mm / n.correction.norm();
-      if (n.turn.norm() > options.cap_rad) n.turn *= options.cap_rad / n.turn.norm();
-      // Never beyond an axis limit: a correction that would take an axis there is halved until
-      // it does not (and counted).
-      n.at_limit = false;
-      for (int halving = 0;; ++halving) {
-        const auto q = corrected_axes(m, tp.moves[n.move], n);
-        if (q && !m.limit_violation(*q)) break;
-        n.at_limit = true;
-        if (halving == kLimitHalvings) {
-          n.correction.setZero();
-          n.turn.setZero();
-          break;
-        }
-        n.correction *= 0.5;
-        n.turn *= 0.5;
+      bound(n);
+    }
+    // No slower junction: where the corrected path bends at a node more than the original
+    // allowed at the speed it passed there, the look-ahead would slow the feed (or stop) and
+    // the changed timing would change the very errors corrected (seed-3 truth machine, S-path:
+    // the start from rest stalled at 3 mm/s for 0.15 s, ND MAX 92.9 % cut, every later step
+    // worse). There the node goes halfway to the line between its neighbours' corrections: its
+    // bend halves, the neighbours' grow a little and are taken in the next round if need be.
+    // (Averaging it with its neighbours instead did not converge next to a stop.)
+    for (int round = 0; round < kJunctionRounds; ++round) {
+      const std::vector<std::size_t> slowed = slowed_junctions();
+      if (slowed.empty()) break;
+      const std::vector<Node> before = nodes;
+      for (const std::size_t k : slowed) {
+        if (k == 0 || k + 1 >= nodes.size()) continue;
+        const Node &a = before[k - 1], &b = before[k + 1];
+        Node& n = nodes[k];
+        if (a.place.run != n.place.run || b.place.run != n.place.run || b.place.s <= a.place.s) continue;
+        const double w = (n.place.s - a.place.s) / (b.place.s - a.place.s);
+        n.correction = 0.5 * (n.correction + a.correction + w * (b.correction - a.correction));
+        n.turn = 0.5 * (n.turn + a.turn + w * (b.turn - a.turn));
+        bound(n);
       }
     }
   }

@@ -76,9 +76,11 @@ Expected<bool> profile(Plan& p, const kin::Machine& m, const std::vector<double>
   for (std::size_t i = 0; i < n; ++i) lim[i] = scaled(s[i].limits, scale[i]);
   const std::vector<double> la = lookahead_caps(s, lim, m.interpolator.lookahead_blocks);
   std::vector<double> ve(n, 0.0);
+  p.junction_cap.assign(n, 0.0);
   for (std::size_t i = n - 1; i-- > 0;) {
     if (s[i].kind == Segment::Kind::kDwell || s[i + 1].kind == Segment::Kind::kDwell) continue;
-    double v = junction_cap(s[i], s[i + 1], m, t1, t2) * std::min(scale[i], scale[i + 1]);
+    p.junction_cap[i] = junction_cap(s[i], s[i + 1], m, t1, t2) * std::min(scale[i], scale[i + 1]);
+    double v = p.junction_cap[i];
     v = std::min({v, la[i], lim[i].velocity, lim[i + 1].velocity,
                   SCurve::max_end_speed(s[i + 1].length, ve[i + 1], lim[i + 1])});
     ve[i] = v;

@@ -84,4 +84,14 @@ MotionState SCurve::at(double t) const {
   return advance(start_[k], jerk_[k], t - start_time_[k]);
 }
 
+double SCurve::speed_at_position(double position) const {
+  // The position never decreases along a profile: bisection on time.
+  double lo = 0, hi = duration();
+  for (int i = 0; i < 60 && hi - lo > 1e-12; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (at(mid).position < position ? lo : hi) = mid;
+  }
+  return at(0.5 * (lo + hi)).velocity;
+}
+
 }  // namespace ndcomp::pred

@@ -288,7 +288,12 @@ TEST(Compensate, SharpCornersAreStopsAndStayWhereTheyAre) {
     for (int axis = 0; axis < kin::kAxisCount; ++axis) EXPECT_EQ(last->end[axis], a.end[axis]) << a.block;
   }
   EXPECT_EQ(stops, 5u);
-  EXPECT_TRUE(test::run(emit::emit(original.parsed.program, c->edit)).ok());
+  // The figures reported are those of the program written: points inserted into the last move
+  // (before M30) do not stop the motion (they did inside the compensator, not in the program).
+  // Within 0.1 um: the program is written to its own 4 decimals.
+  const std::string corrected = emit::emit(original.parsed.program, c->edit);
+  EXPECT_TRUE(test::run(corrected).ok());
+  EXPECT_NEAR(nd_of(corrected, original, m).first, c->iterations[c->best].nd_max, 1e-4);
 }
 
 TEST(Compensate, CorpusFiveAxisProgramCompensates) {

@@ -197,6 +197,31 @@ TEST(Interpolator, RtcpTipStaysOnTheProgrammedLines) {
   }
 }
 
+TEST(Interpolator, JunctionCapsAreZeroAtStopsAndFallAsTheJunctionTurns) {
+  // Three blocks at F6000 (100 mm/s): straight on, then a 2 deg turn, then a 60 deg corner.
+  const kin::Machine m = machine();
+  const auto turned = [](double deg) {
+    const double r = deg * units::kRadPerDeg;
+    return fmt::format("X{:.6f} Y{:.6f}", 20 + 10 * std::cos(r), 10 * std::sin(r));
+  };
+  const Predicted p = plan_of(fmt::format("G21 G90 G94 G01 X0 Y0 Z-100 A0 B0 F6000\nG01 X10\nG01 X20\nG01 {}\n"
+                                          "G01 X40 Y{:.6f}\nM30\n", turned(2), 20 * std::tan(60 * units::kRadPerDeg)),
+                              m);
+  const std::vector<double>& cap = p.plan.junction_cap;
+  ASSERT_EQ(cap.size(), p.plan.path.segments.size());
+  const std::size_t first = 1;  // the segment after the move to the start point
+  EXPECT_NEAR(cap[first], 100, 1e-9);  // straight on: the feed, no bound from the geometry
+  EXPECT_LT(cap[first + 1], 99);       // a 2 deg turn at 100 mm/s: the X and Y velocity steps
+  EXPECT_GT(cap[first + 1], 0);
+  EXPECT_TRUE(p.plan.path.segments[first + 2].stop_at_end);  // the 60 deg corner
+  for (std::size_t i = 0; i < cap.size(); ++i) {
+    if (p.plan.path.segments[i].stop_at_end) {
+      EXPECT_EQ(cap[i], 0) << i;
+    }
+  }
+  EXPECT_TRUE(p.plan.path.segments.back().stop_at_end);
+}
+
 TEST(Interpolator, InverseTimeBlocksTakeTheirTime) {
   // 50 collinear blocks of 1 mm, each F600 (0.1 s): once at speed every block takes 0.1 s.
   std::string text = "G21 G90 G93\n";

@@ -44,6 +44,17 @@ TEST(SCurve, JoinsAtGivenSpeeds) {
   EXPECT_NEAR(b.acceleration, 0, 1e-9);
 }
 
+TEST(SCurve, SpeedAtAPositionIsTheSpeedWhenThere) {
+  const auto s = SCurve::plan(50, 100, 40, kLimits);
+  ASSERT_TRUE(s);
+  for (int i = 0; i <= 10; ++i) {
+    const MotionState m = s->at(s->duration() * i / 10);
+    EXPECT_NEAR(s->speed_at_position(m.position), m.velocity, 1e-6 * kLimits.velocity) << i;
+  }
+  EXPECT_NEAR(s->speed_at_position(-1), 100, 1e-9);  // clamped to the ends
+  EXPECT_NEAR(s->speed_at_position(60), 40, 1e-9);
+}
+
 TEST(SCurve, UnreachableEndSpeedIsReported) {
   // From rest, 1 mm is not enough to reach 200 mm/s.
   EXPECT_FALSE(SCurve::plan(1, 0, 200, kLimits));

@@ -20,6 +20,9 @@ struct Plan {
   Path path;
   std::vector<SCurve> profiles;    ///< per segment (unused for dwells)
   std::vector<double> start_time;  ///< per segment [s], on the raw (unfiltered) time line
+  /// Per segment, the largest speed its end junction allows by its geometry (the turn and the
+  /// curvature step of every axis) and the feed repairs [mm/s or rad/s]; 0 at a stop.
+  std::vector<double> junction_cap;
   double end_time = 0;             ///< when the raw command reaches the last end point
   int filter1 = 1, filter2 = 1;    ///< moving-average lengths [periods]
   double period_s = 0.001;

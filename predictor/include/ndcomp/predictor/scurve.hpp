@@ -40,6 +40,8 @@ class SCurve {
   [[nodiscard]] double peak_speed() const { return peak_; }
   /// State at time t in [0, duration()] (clamped).
   [[nodiscard]] MotionState at(double t) const;
+  /// The speed where the profile has covered `position` (clamped to the profile's length).
+  [[nodiscard]] double speed_at_position(double position) const;
 
   /// Time and distance of a jerk-limited speed change from va to vb (either direction) with
   /// zero acceleration at both ends.
