@@ -13,7 +13,9 @@
 
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/predictor/path.hpp"
+#include "ndcomp/predictor/identify.hpp"
 #include "ndcomp/predictor/simulate.hpp"
+#include "machine_logs.hpp"
 #include "test_support.hpp"
 
 namespace ndcomp::comp {
@@ -113,6 +115,41 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
       EXPECT_LT(a_rms, 0.5 * b_rms) << name << " seed " << seed;
     }
   }
+}
+
+TEST(Compensate, EndToEndFromALogOfTheMachine) {
+  // The real path: a machine whose servo values are up to +-15 % off the shipped ones, a log
+  // of it on an identification program with 1 um of noise, identify from the log, compensate
+  // the S-path with the identified machine, and predict both programs on the true machine.
+  const kin::Machine start = *kin::load_machine("ab-table").machine;
+  const kin::Machine truth = perturbed(0.15, 13);
+  std::vector<kin::TraceSample> samples;
+  const test::Resolved excitation = test::run(test::excitation(0));
+  ASSERT_TRUE(excitation.ok()) << excitation.messages();
+  ASSERT_TRUE(pred::simulate(excitation.parsed.program, excitation.tp(), truth,
+                             [&](const kin::TraceSample& x) { samples.push_back(x); }));
+  const auto id = pred::identify(start, test::noisy_log(samples, 5));
+  ASSERT_TRUE(id) << id.error();
+  std::string text;
+  for (const auto& [name, t] : kin::builtin_machines()) {
+    if (name == kin::kDefaultMachine) text = t;
+  }
+  const auto identified = kin::parse_machine("identified.toml", pred::updated_machine_text(text, start, *id));
+  ASSERT_TRUE(identified.machine) << identified.diagnostics[0].format();
+
+  const std::string s_path = test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc");
+  const test::Resolved original = test::run(s_path);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  const auto c = compensate(original.parsed.program, original.tp(), *identified.machine);
+  ASSERT_TRUE(c) << c.error();
+  const auto [before_max, before_rms] = nd_of(s_path, original, truth);
+  const auto [after_max, after_rms] = nd_of(emit::emit(original.parsed.program, c->edit), original, truth);
+  fmt::print("[ compens. ] end to end on the true machine: ND MAX {:.5f} -> {:.5f} mm ({:.1f} % cut), RMS {:.5f} -> "
+             "{:.5f} mm ({:.1f} % cut)\n", before_max, after_max, 100 * (1 - after_max / before_max), before_rms,
+             after_rms, 100 * (1 - after_rms / before_rms));
+  // Issue 8's acceptance for the real path (bench/end_to_end.py: 96.8-97.9 % on 10 cases).
+  EXPECT_LT(after_max, 0.05 * before_max);
+  EXPECT_LT(after_rms, 0.05 * before_rms);
 }
 
 /// The number after `letter` in an NC line (NaN when absent).

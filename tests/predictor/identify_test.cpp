@@ -11,6 +11,7 @@
 #include <random>
 
 #include "ndcomp/predictor/simulate.hpp"
+#include "machine_logs.hpp"
 #include "test_support.hpp"
 
 namespace ndcomp::pred {
@@ -71,53 +72,12 @@ std::vector<kin::TraceSample> run(const std::string& text, const kin::Machine& m
   return out;
 }
 
-/// A log as the controller would export it: command and actual axes, the actual with Gaussian
-/// noise of 1 um on linear axes and 1e-5 rad (1 um at 100 mm) on rotary ones. Box-Muller on
-/// mt19937_64, so the noise is the same on every platform.
-kin::Trace noisy_log(const std::vector<kin::TraceSample>& samples, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  auto uniform = [&] { return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53; };
-  auto gauss = [&] { return std::sqrt(-2 * std::log(uniform())) * std::cos(2 * M_PI * uniform()); };
-  kin::Trace log;
-  log.file = "log.csv";
-  for (const kin::TraceSample& s : samples) {
-    log.t.push_back(s.t);
-    log.rows.push_back(static_cast<std::uint32_t>(log.rows.size() + 2));
-    for (int k = 0; k < kin::kAxisCount; ++k) {
-      if (k == kin::kC) continue;
-      log.command[k].push_back(s.command[k]);
-      log.actual[k].push_back(s.actual[k] + gauss() * (kin::is_rotary(k) ? 1e-5 : 1e-3));
-    }
-  }
-  return log;
-}
-
-/// An identification program, as one would run on the machine for the log: every axis back and
-/// forth at slow to fast feeds with short reversals, then all together. `seed` varies the
-/// amplitudes and feeds, so that two logs are two different programs.
-std::string excitation(int seed) {
-  std::string out = "G21 G90 G94 G17\nG00 X0 Y0 Z0 A0 B0\n";
-  const double scale = 1 + 0.15 * seed;
-  for (const char axis : {'X', 'Y', 'Z', 'A', 'B'}) {
-    const bool rotary = axis == 'A' || axis == 'B';
-    const double amplitude = (rotary ? 30.0 : 40.0) * scale;
-    for (const double feed : {1000.0, 4000.0, 12000.0}) {
-      out += fmt::format("G01 {}{:.3f} F{:.0f}\nG01 {}{:.3f}\n", axis, amplitude, feed * scale, axis, -amplitude);
-      out += fmt::format("G01 {}{:.3f}\nG01 {}{:.3f}\n", axis, -amplitude + 2, axis, -amplitude);
-    }
-    out += fmt::format("G01 {}0 F6000\n", axis);
-  }
-  out += fmt::format("G01 X{:.1f} Y{:.1f} Z{:.1f} A{:.1f} B{:.1f} F8000\nG01 X0 Y0 Z0 A0 B0\nM30\n",
-                     30 * scale, -25 * scale, 20 * scale, 20 * scale, -40 * scale);
-  return out;
-}
-
 TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
   const kin::Machine truth = truth_machine();
   const kin::Machine start = *kin::load_machine("ab-table").machine;
   for (const int seed : {1, 2}) {
     const std::string program = fmt::format("excitation {}", seed);
-    const kin::Trace log = noisy_log(run(excitation(seed), truth), static_cast<std::uint64_t>(seed));
+    const kin::Trace log = test::noisy_log(run(test::excitation(seed), truth), static_cast<std::uint64_t>(seed));
     auto id = identify(start, log);
     ASSERT_TRUE(id) << id.error();
     ASSERT_EQ(id->axes.size(), 5u);
@@ -177,7 +137,7 @@ TEST(Identify, AxisThatMovesLateInTheLogIsFittedToo) {
   std::vector<kin::TraceSample> samples = run(program, truth);
   ASSERT_GT(samples.size(), 57001u);
   samples.resize(57001);  // the log stops in B's sweeps, which are its last 10 s
-  kin::Trace log = noisy_log(samples, 3);
+  kin::Trace log = test::noisy_log(samples, 3);
   for (const int k : {kin::kX, kin::kY, kin::kZ, kin::kA}) log.command[k].clear(), log.actual[k].clear();  // B alone
   auto id = identify(*kin::load_machine("ab-table").machine, log);
   ASSERT_TRUE(id) << id.error();
@@ -196,7 +156,7 @@ TEST(Identify, AxisThatMovesLateInTheLogIsFittedToo) {
 TEST(Identify, IdentifiedModelPredictsAnotherProgram) {
   const kin::Machine truth = truth_machine();
   const kin::Machine start = *kin::load_machine("ab-table").machine;
-  auto id = identify(start, noisy_log(run(excitation(0), truth), 7));
+  auto id = identify(start, test::noisy_log(run(test::excitation(0), truth), 7));
   ASSERT_TRUE(id) << id.error();
   const std::string text = updated_machine_text(builtin_text("ab-table"), start, *id);
   auto fitted = kin::parse_machine("identified.toml", text);
@@ -229,7 +189,7 @@ TEST(Identify, WritesOnlyTheFittedValues) {
   IdentifyOptions o;
   o.keys = {"position_gain", "static_friction"};
   o.starts = 1;
-  auto id = identify(start, noisy_log(run("G21 G90 G01 X50 Y20 A10 F3000\nG01 X0 Y0 A0\nM30\n", truth), 3), o);
+  auto id = identify(start, test::noisy_log(run("G21 G90 G01 X50 Y20 A10 F3000\nG01 X0 Y0 A0\nM30\n", truth), 3), o);
   ASSERT_TRUE(id) << id.error();
   const std::string before = builtin_text("ab-table");
   const std::string after = updated_machine_text(before, start, *id);
