@@ -83,11 +83,9 @@ Runner add_compensate_command(CLI::App& app) {
       report(c.error());
       return kExitBadInput;
     }
-    emit::EmitOptions eo;
-    eo.header = {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
+    const std::string text = comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
                              kVersion, machine->name, o->objective, o->tip_only ? " (tool tip only)" : "", o->settings.gain,
-                             o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)};
-    const std::string text = emit::emit(loaded->program, c->edit, eo);
+                             o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)});
     // The corrected program must read back cleanly; anything else is a defect of ours.
     const nc::ParseResult again = nc::parse(o->output + " (corrected, not written)", text);
     const nc::ResolveResult resolved = nc::resolve(again.program, o->read.resolve_options());

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <string_view>
 
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/estimator/estimate.hpp"
@@ -116,6 +118,22 @@ bool unsupported_units(const nc::Program& program) {
   return false;
 }
 
+/// Whether a copy of the block before it moves the tool and does nothing else: only axis words,
+/// F, and G codes of motion, plane, units, feed and distance mode, work offset and path
+/// control without a P (an inserted point is written as a copy of its block: an M, S, T, a
+/// dwell or an offset change would be done twice).
+bool repeatable(const nc::Program& program, const nc::Block& b) {
+  static constexpr double kModalCodes[] = {0, 1, 17, 18, 19, 21, 40, 49, 54, 55, 56, 57, 58, 59, 61, 64, 90, 93, 94};
+  for (const nc::Word* w = program.begin_words(b); w != program.end_words(b); ++w) {
+    if (std::string_view("NXYZABCF").find(w->letter) != std::string_view::npos) continue;
+    if (w->letter != 'G' || !w->is_literal() ||
+        std::find(std::begin(kModalCodes), std::end(kModalCodes), w->value) == std::end(kModalCodes)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 /// The stretch of its run between the stops around each node (a stop: its own place): what
 /// the averages may mix. Across a stop the errors are of another motion (the plunge before a
 /// contour).
@@ -173,6 +191,12 @@ Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Move&
   return target;
 }
 
+/// Whether the corrected program writes axis a of a node: X Y Z always, a rotary axis of the
+/// machine where the node turns the tool axis or splits its move.
+bool written_axis(const kin::Machine& m, const Node& n, int a) {
+  return a < 3 || (m.has_axis[a] && (n.fraction < 1 || !n.turn.isZero()));
+}
+
 /// A node's move piece ending at machine axes q, in the move's work coordinates (X Y Z as
 /// programmed under RTCP: the tool tip; the rotary axes where turned or inside a move).
 nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& n, kin::JointVector q) {
@@ -217,12 +241,15 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     nodes.push_back(n);
   }
 
-  // Blocks of one move only can be split (not a canned cycle's).
-  std::vector<std::uint8_t> single_move(tp.moves.size(), 0);
+  // Blocks of one move only can be split (not a canned cycle's), and only those a copy of
+  // which does nothing but move.
+  std::vector<std::uint8_t> splittable(tp.moves.size(), 0);
   for (std::size_t i = 0; i < tp.moves.size(); ++i) {
     const std::uint32_t b = tp.moves[i].block;
-    single_move[i] = b > 0 && (i == 0 || tp.moves[i - 1].block != b) && (i + 1 == tp.moves.size() || tp.moves[i + 1].block != b);
+    splittable[i] = b > 0 && (i == 0 || tp.moves[i - 1].block != b) && (i + 1 == tp.moves.size() || tp.moves[i + 1].block != b) &&
+                    repeatable(program, program.blocks[b]);
   }
+  emit::StyleBook styles(program, kCorrectedDecimals);  // as corrected_text writes
   auto where = [&](const Node& n) { return fmt::format("{}:{}", program.file, program.blocks[tp.moves[n.move].block].line); };
   // The program with the present corrections: each move with nodes inside it split at them;
   // `at` gets the index of each node's move in it.
@@ -238,9 +265,20 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         auto q = corrected_axes(m, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
         mv.end = move_end(tp, mv, nodes[k], *q);
+        // As the corrected program will read: each written value rounded as it is written.
+        for (int a = 0; a < kin::kAxisCount; ++a) {
+          if (!written_axis(m, nodes[k], a)) continue;
+          double& v = mv.end[static_cast<std::size_t>(a)];
+          const emit::NumberStyle style = styles.in_block(mv.block, kin::kAxisLetters[a]);
+          v = kin::is_rotary(a) ? emit::written_value(v / units::kRadPerDeg, style) * units::kRadPerDeg
+                                : emit::written_value(v, style);
+        }
         // An M code or the program end after the block stops the motion after its last piece only.
         if (nodes[k].fraction < 1) mv.flags &= ~nc::kStopAfter;
-        if (mv.feed_mode == nc::FeedMode::kInverseTime) mv.feed /= nodes[k].fraction - from;  // same time
+        if (mv.feed_mode == nc::FeedMode::kInverseTime && (nodes[k].fraction < 1 || from > 0)) {
+          mv.feed /= nodes[k].fraction - from;  // the same time
+          mv.feed = emit::written_value(60 * mv.feed, styles.in_block(mv.block, 'F')) / 60;
+        }
         from = nodes[k].fraction;
         at.push_back(out.moves.size());
         out.moves.push_back(mv);
@@ -399,9 +437,10 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       const double from = prev && prev->move == n.move ? prev->fraction : 0.0;
       const bool known_start = prev || (i > 0 && programmed.ends[i - 1] != pred::ProgrammedPath::kNoPoint);
       const est::PathPosition start = prev ? prev->place : known_start ? place_of(programmed.ends[i - 1]) : n.place;
-      // (Not between two stops: there nothing moves the path but the inserted nodes themselves.)
-      const bool free_end = !n.pinned || (prev && !prev->pinned);
-      if (options.insert_tolerance_mm > 0 && free_end && !g.rapid && single_move[n.move] && known_start &&
+      // Between two stops too: there only inserted nodes can move the path (LinuxCNC's
+      // xyzac_switchkins_test_2, whose every block is one: ND MAX 0.163 -> 0.161 mm without,
+      // 0.089 mm with; the S-path's plunge: 97.4 % -> 98.6 % cut).
+      if (options.insert_tolerance_mm > 0 && !g.rapid && splittable[n.move] && known_start &&
           start.run == n.place.run && n.place.s - start.s > 2 * options.insert_spacing_mm) {
         const auto [deviation, u] = profile.bulge(n.place.run, start.s + options.insert_spacing_mm,
                                                   n.place.s - options.insert_spacing_mm);
@@ -486,7 +525,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const bool split = n.fraction < 1 || (k > 0 && best[k - 1].move == n.move);
     std::vector<emit::WordValue> values;
     for (int a = 0; a < kin::kAxisCount; ++a) {
-      if (a >= 3 && ((n.fraction >= 1 && n.turn.isZero()) || !m.has_axis[a])) continue;
+      if (!written_axis(m, n, a)) continue;
       const double v = corrected.end[static_cast<std::size_t>(a)];
       values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
     }
@@ -499,6 +538,13 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   }
   for (const Node& n : best) out.points += n.pinned ? 0 : 1;
   return out;
+}
+
+std::string corrected_text(const nc::Program& program, const Compensation& c, std::vector<std::string> header) {
+  emit::EmitOptions o;
+  o.header = std::move(header);
+  o.min_decimals = kCorrectedDecimals;
+  return emit::emit(program, c.edit, o);
 }
 
 }  // namespace ndcomp::comp

@@ -35,34 +35,6 @@ std::uint32_t value_offset(const Program& p, const Word& w) {
   return q;
 }
 
-/// Style of the first literal with a decimal point of each letter: for values that replace
-/// an expression or are added to a block that lacked the letter.
-class StyleBook {
- public:
-  explicit StyleBook(const Program& p) : p_(p) {}
-  NumberStyle of(char letter) {
-    const int i = letter - 'A';
-    if (i < 0 || i >= 26) return {};
-    if (!done_[i]) {
-      done_[i] = true;
-      for (const Word& w : p_.words) {
-        if (w.letter != letter || !w.is_literal()) continue;
-        const NumberStyle s = number_style(p_.text(w));
-        if (s.point) {
-          style_[i] = s;
-          break;
-        }
-      }
-    }
-    return style_[i];
-  }
-
- private:
-  const Program& p_;
-  std::array<bool, 26> done_{};
-  std::array<NumberStyle, 26> style_{};
-};
-
 /// Terminator of the line of block b ("\r\n", "\n" or none at the end of the file).
 std::string_view terminator(const Program& p, const Block& b) {
   const std::size_t end = b.offset + b.length;
@@ -77,13 +49,7 @@ struct Formatter {
   StyleBook& styles;
 
   std::string value_text(const Word* source_word, char letter, double value) const {
-    NumberStyle s = source_word && source_word->is_literal() ? number_style(p.text(*source_word))
-                                                             : styles.of(letter);
-    if (s.decimals < o.min_decimals) {
-      s.decimals = o.min_decimals;
-      s.point = true;
-    }
-    return format_number(value, s);
+    return format_number(value, styles.of(source_word, letter));
   }
 
   /// Separator used between words of block b: a space when its first two words have one.
@@ -253,11 +219,49 @@ NumberStyle number_style(std::string_view text) {
   return s;
 }
 
-std::string format_number(double value, const NumberStyle& style) {
+NumberStyle StyleBook::of(const Word* source_word, char letter) {
+  NumberStyle s;
+  if (source_word && source_word->is_literal()) {
+    s = number_style(p_.text(*source_word));
+  } else if (const int i = letter - 'A'; i >= 0 && i < 26) {
+    if (!done_[i]) {
+      done_[i] = true;
+      for (const Word& w : p_.words) {
+        if (w.letter != letter || !w.is_literal()) continue;
+        const NumberStyle first = number_style(p_.text(w));
+        if (first.point) {
+          style_[i] = first;
+          break;
+        }
+      }
+    }
+    s = style_[i];
+  }
+  if (s.decimals < min_decimals_) {
+    s.decimals = min_decimals_;
+    s.point = true;
+  }
+  return s;
+}
+
+NumberStyle StyleBook::in_block(std::uint32_t block, char letter) {
+  const Block& b = p_.blocks[block];
+  for (const Word* w = p_.begin_words(b); w != p_.end_words(b); ++w) {
+    if (w->letter == letter) return of(w, letter);
+  }
+  return of(nullptr, letter);
+}
+
+double written_value(double value, const NumberStyle& style) {
   static constexpr std::array<double, 10> kPow10{1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
   const int decimals = std::clamp(style.decimals, 0, 9);
-  double rounded = std::round(value * kPow10[decimals]) / kPow10[decimals];
-  if (rounded == 0) rounded = 0;  // -0.0 == 0 too: this makes it +0, so no "-0.000"
+  const double rounded = std::round(value * kPow10[decimals]) / kPow10[decimals];
+  return rounded == 0 ? 0 : rounded;  // -0.0 == 0 too: this makes it +0, so no "-0.000"
+}
+
+std::string format_number(double value, const NumberStyle& style) {
+  const int decimals = std::clamp(style.decimals, 0, 9);
+  const double rounded = written_value(value, style);
   std::array<char, 64> buf;
   const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), rounded,
                                std::chars_format::fixed, decimals);
@@ -292,7 +296,7 @@ std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& o
   if (!inserts_sorted) sorted_inserts = in_order(edit.inserts_, by_after);
   const auto& changes = changes_sorted ? edit.changes_ : sorted_changes;
   const auto& inserts = inserts_sorted ? edit.inserts_ : sorted_inserts;
-  StyleBook styles(p);
+  StyleBook styles(p, options.min_decimals);
   const Formatter f{p, options, styles};
 
   std::string out;

@@ -84,7 +84,7 @@ TEST(Compensate, ShippedPiecesOnTheShippedMachine) {
                  name, k, i.nd_max, i.nd_rms, i.classic_max, i.form_error_mm, i.orientation_max_rad * 57.29578,
                  i.largest_correction_mm);
     }
-    const std::string corrected = emit::emit(original.parsed.program, c->edit);
+    const std::string corrected = corrected_text(original.parsed.program, *c);
     const auto [before_max, before_rms] = nd_of(text, original, m);
     const auto [after_max, after_rms] = nd_of(corrected, original, m);
     fmt::print("[ compens. ] {}: {} points; ND MAX {:.5f} -> {:.5f} mm ({:.1f} % cut), RMS {:.5f} -> {:.5f} mm "
@@ -143,7 +143,7 @@ TEST(Compensate, EndToEndFromALogOfTheMachine) {
   const auto c = compensate(original.parsed.program, original.tp(), *identified.machine);
   ASSERT_TRUE(c) << c.error();
   const auto [before_max, before_rms] = nd_of(s_path, original, truth);
-  const auto [after_max, after_rms] = nd_of(emit::emit(original.parsed.program, c->edit), original, truth);
+  const auto [after_max, after_rms] = nd_of(corrected_text(original.parsed.program, *c), original, truth);
   fmt::print("[ compens. ] end to end on the true machine: ND MAX {:.5f} -> {:.5f} mm ({:.1f} % cut), RMS {:.5f} -> "
              "{:.5f} mm ({:.1f} % cut)\n", before_max, after_max, 100 * (1 - after_max / before_max), before_rms,
              after_rms, 100 * (1 - after_rms / before_rms));
@@ -169,21 +169,29 @@ TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   ASSERT_GT(c->iterations[c->best].inserted, 0u);
-  const std::string corrected = emit::emit(original.parsed.program, c->edit);
+  const std::string corrected = corrected_text(original.parsed.program, *c);
   std::vector<std::string> a, b;
   for (auto* v : {&a, &b}) {
     std::istringstream in(v == &a ? text : corrected);
     for (std::string line; std::getline(in, line);) v->push_back(line);
   }
-  // Under G93 a block split in two takes the time it took: 1/F of the parts add up.
+  // Under G93 a block split in two takes the time it took: 1/F of the parts add up. (Under
+  // G94, the plunge and the retract, the parts keep the feed.)
   double inserted_time = 0;
   std::size_t k = 0, split = 0;
+  bool inverse_time = false;
   for (const std::string& line : b) {
     if (line.find(emit::kInsertMarker) != std::string::npos) {
       inserted_time += 1 / word(line, 'F');
       continue;
     }
     ASSERT_LT(k, a.size());
+    if (a[k] == "G93") inverse_time = true;
+    if (a[k].find("G94") != std::string::npos) inverse_time = false;
+    if (!inverse_time && inserted_time > 0) {
+      EXPECT_EQ(word(a[k], 'F'), word(line, 'F')) << line;
+      inserted_time = 0;
+    }
     if (inserted_time > 0) {
       EXPECT_NEAR(inserted_time + 1 / word(line, 'F'), 1 / word(a[k], 'F'), 1e-6 / word(a[k], 'F')) << line;
       ++split;
@@ -218,6 +226,40 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
+TEST(Compensate, InsertedBlocksOnlyMove) {
+  // An inserted point is written as a copy of its block: where the block does more than move
+  // (coolant on with the plunge, a spindle speed with the retract) it is not split, so that
+  // nothing but the motion is done twice.
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  std::vector<std::string> lines = lines_of(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc"));
+  std::size_t plunge = 0, retract = 0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].rfind("G01", 0) == 0 && !plunge) plunge = i;
+    if (lines[i].rfind("G94 G01", 0) == 0) retract = i;
+  }
+  ASSERT_GT(plunge, 0u);
+  ASSERT_GT(retract, plunge);
+  std::string text;
+  for (std::size_t i = 0; i < lines.size(); ++i) text += lines[i] + (i == plunge ? " M08" : i == retract ? " S1000" : "") + "\n";
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.iterations = 3;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_GT(c->iterations[c->best].inserted, 0u);
+  std::size_t coolant = 0, speed = 0;
+  for (const std::string& line : lines_of(corrected_text(original.parsed.program, *c))) {
+    coolant += line.find("M08") != std::string::npos;
+    speed += line.find("S1000") != std::string::npos;
+    if (line.find(emit::kInsertMarker) == std::string::npos) continue;
+    const std::string words = line.substr(0, line.find('('));
+    EXPECT_EQ(words.find_first_not_of("GXYZABF0123456789.- "), std::string::npos) << line;
+  }
+  EXPECT_EQ(coolant, 1u);
+  EXPECT_EQ(speed, 1u);
+}
+
 TEST(Compensate, CorrectionsStayWithinTheAxisLimits) {
   // A 48-gon of radius 20 mm whose rightmost vertex is at X = 300 mm, the ab-table's X limit: the
   // servo lag cuts inside the curve, so the correction pushes outwards, beyond the limit there.
@@ -237,7 +279,7 @@ TEST(Compensate, CorrectionsStayWithinTheAxisLimits) {
   EXPECT_LT(best.nd_max, 0.7 * c->iterations[0].nd_max);  // measured: 6.3 -> 3.5 um (the vertices' blends stay)
   for (const nc::Move& mv : c->toolpath.moves) EXPECT_LE(mv.end[nc::kX], 300 + 1e-9);
   // The written program, too (its words rounded as the program's), and it is not refused.
-  const test::Resolved again = test::run(emit::emit(original.parsed.program, c->edit));
+  const test::Resolved again = test::run(corrected_text(original.parsed.program, *c));
   ASSERT_TRUE(again.ok()) << again.messages();
   for (const nc::Move& mv : again.tp().moves) EXPECT_LE(mv.end[nc::kX], 300 + 1e-9);
   EXPECT_TRUE(pred::build_path(again.parsed.program, again.tp(), m));
@@ -258,7 +300,7 @@ TEST(Compensate, CappedCorrectionsChangeOnlyCoordinatesAndWithinTheCap) {
     const auto c = compensate(original.parsed.program, original.tp(), m, options);
     ASSERT_TRUE(c) << c.error();
     EXPECT_GT(c->iterations[c->best].capped, 0u);
-    const std::string corrected = emit::emit(original.parsed.program, c->edit);
+    const std::string corrected = corrected_text(original.parsed.program, *c);
     const test::Resolved again = test::run(corrected);
     ASSERT_TRUE(again.ok()) << again.messages();
     ASSERT_EQ(again.tp().moves.size(), original.tp().moves.size());
@@ -328,14 +370,16 @@ TEST(Compensate, SharpCornersAreStopsAndStayWhereTheyAre) {
   // The figures reported are those of the program written: points inserted into the last move
   // (before M30) do not stop the motion (they did inside the compensator, not in the program).
   // Within 0.1 um: the program is written to its own 4 decimals.
-  const std::string corrected = emit::emit(original.parsed.program, c->edit);
+  const std::string corrected = corrected_text(original.parsed.program, *c);
   EXPECT_TRUE(test::run(corrected).ok());
   EXPECT_NEAR(nd_of(corrected, original, m).first, c->iterations[c->best].nd_max, 1e-4);
 }
 
 TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
-  // tilted A; it compensates without error, reads back, and is never written worse.
+  // tilted A, every block ending in a stop; it compensates without error, reads back, and the
+  // program written is better than the original (measured: ND MAX 0.163 -> 0.136 mm after 4
+  // iterations, 0.089 mm after 8).
   const auto path = test::corpus_dir() / "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
                                          "xyzac_switchkins_test_2.ngc";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
@@ -343,12 +387,16 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   ASSERT_TRUE(original.ok()) << original.messages();
   const kin::Machine m = *kin::load_machine("ac-table").machine;
   CompensateOptions options;
-  options.iterations = 2;
+  options.iterations = 4;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
-  const test::Resolved again = test::run(emit::emit(original.parsed.program, c->edit));
+  const std::string corrected = corrected_text(original.parsed.program, *c);
+  const test::Resolved again = test::run(corrected);
   ASSERT_TRUE(again.ok()) << again.messages();
-  EXPECT_LE(c->iterations[c->best].nd_max, c->iterations[0].nd_max);
+  const double before = nd_of(test::slurp(path), original, m).first, after = nd_of(corrected, original, m).first;
+  fmt::print("[ compens. ] {}: ND MAX {:.5f} -> {:.5f} mm\n", path.filename().string(), before, after);
+  EXPECT_NEAR(after, c->iterations[c->best].nd_max, 1e-4);
+  EXPECT_LT(after, 0.9 * before);
 }
 
 }  // namespace

@@ -555,7 +555,7 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   auto b = lines_of(test::slurp(path("c.nc")));
   EXPECT_EQ(b[1].substr(0, 26), "(ndcomp 0.1.0 compensate: ");
   b.erase(b.begin() + 1);
-  // Inserted blocks are marked, moves like their neighbours, and as many as the summary says.
+  // Inserted blocks are marked, moves written like their blocks, and as many as the summary says.
   const std::size_t inserted = j["inserted"];
   EXPECT_GT(inserted, 0u);
   std::size_t marked = 0;
@@ -564,7 +564,7 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
       ++it;
       continue;
     }
-    EXPECT_EQ(it->substr(0, 5), "G01 X") << *it;
+    EXPECT_TRUE(it->rfind("G01 X", 0) == 0 || it->rfind("G94 G01 X", 0) == 0) << *it;  // like its block
     ++marked;
     it = b.erase(it);
   }

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "ndcomp/core/expected.hpp"
@@ -25,7 +26,7 @@ struct CompensateOptions {
   Objective objective = Objective::kNd;
   int iterations = 8;
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
-  double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a worse one)
+  double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a much worse one)
   double cap_mm = 2.0;         ///< largest total correction of one point's tool tip
   double cap_rad = 0.034906585039886591;  ///< and of its tool axis (2 deg), as the turn's size
   /// Turn the tool axis too (the rotary axes through inverse kinematics), or correct the tool tip
@@ -68,5 +69,13 @@ struct Compensation {
 /// for programs the emitter cannot yet write corrected values for (G20, G91).
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options = {});
+
+/// Decimals at least of every corrected word (0.1 um, 0.0001 deg): in the source's own style
+/// otherwise, and a source in whole millimetres ("X20") would round the corrections away.
+inline constexpr int kCorrectedDecimals = 4;
+
+/// The corrected program's text: the program with the compensation's edits, `header` lines
+/// as a comment after its opening lines.
+std::string corrected_text(const nc::Program& program, const Compensation& c, std::vector<std::string> header = {});
 
 }  // namespace ndcomp::comp

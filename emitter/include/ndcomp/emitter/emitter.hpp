@@ -4,7 +4,9 @@
 /// order, spacing, block number, comments and the number style of the source (decimal places,
 /// leading zero, trailing point, plus sign). Inserted blocks are marked with a comment.
 
+#include <array>
 #include <cstdint>
+#include <string_view>
 #include <string>
 #include <utility>
 #include <vector>
@@ -65,9 +67,6 @@ struct EmitOptions {
   std::string insert_marker = kInsertMarker;
 };
 
-/// The program's text with `edit` applied.
-std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
-
 /// Number style of a literal word's text (e.g. "X-.500"): used to format edited values.
 struct NumberStyle {
   int decimals = 4;
@@ -77,5 +76,29 @@ struct NumberStyle {
 };
 NumberStyle number_style(std::string_view word_text);
 std::string format_number(double value, const NumberStyle& style);
+
+/// Number styles of a program's words as the emitter writes edited values: a replaced word's
+/// own style, else (an added word, or one that was an expression) the style of the program's
+/// first literal of that letter with a decimal point; at least `min_decimals` decimals.
+class StyleBook {
+ public:
+  StyleBook(const nc::Program& p, int min_decimals = 0) : p_(p), min_decimals_(min_decimals) {}
+  /// Style of a value of `letter` replacing `source_word` (nullptr: added to a block).
+  NumberStyle of(const nc::Word* source_word, char letter);
+  /// Style of a value of `letter` set in block `block`, or in a block inserted like it.
+  NumberStyle in_block(std::uint32_t block, char letter);
+
+ private:
+  const nc::Program& p_;
+  int min_decimals_ = 0;
+  std::array<bool, 26> done_{};
+  std::array<NumberStyle, 26> style_{};
+};
+
+/// `value` as it reads back once written in `style` (rounded to its decimals).
+double written_value(double value, const NumberStyle& style);
+
+/// The program's text with `edit` applied.
+std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
 
 }  // namespace ndcomp::emit
