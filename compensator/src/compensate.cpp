@@ -439,7 +439,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       const est::PathPosition start = prev ? prev->place : known_start ? place_of(programmed.ends[i - 1]) : n.place;
       // Between two stops too: there only inserted nodes can move the path (LinuxCNC's
       // xyzac_switchkins_test_2, whose every block is one: ND MAX 0.163 -> 0.161 mm without,
-      // 0.089 mm with; the S-path's plunge: 97.4 % -> 98.6 % cut).
+      // 0.081 mm with; the S-path's plunge: 97.4 % -> 98.6 % cut).
       if (options.insert_tolerance_mm > 0 && !g.rapid && splittable[n.move] && known_start &&
           start.run == n.place.run && n.place.s - start.s > 2 * options.insert_spacing_mm) {
         const auto [deviation, u] = profile.bulge(n.place.run, start.s + options.insert_spacing_mm,

@@ -379,7 +379,7 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
   // tilted A, every block ending in a stop; it compensates without error, reads back, and the
   // program written is better than the original (measured: ND MAX 0.163 -> 0.136 mm after 4
-  // iterations, 0.089 mm after 8).
+  // iterations, 0.081 mm after 8).
   const auto path = test::corpus_dir() / "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
                                          "xyzac_switchkins_test_2.ngc";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
