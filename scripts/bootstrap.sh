@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages ndcomp builds with (only those missing), then configures and
 # builds one build directory. Usage: scripts/bootstrap.sh [BUILD_DIR] [extra cmake args...]
+# NDCOMP_EXTRA_PACKAGES: more Debian packages the build needs (the fuzzers' clang).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${1:-build}
@@ -8,7 +9,7 @@ shift || true
 
 packages=(cmake ninja-build g++ pkg-config libgtest-dev libgmock-dev libbenchmark-dev
           libfmt-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libeigen3-dev
-          libceres-dev libnlopt-cxx-dev libtbb-dev libdtl-dev)
+          libceres-dev libnlopt-cxx-dev libtbb-dev libdtl-dev ${NDCOMP_EXTRA_PACKAGES:-})
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

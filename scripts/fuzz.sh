@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time on a
 # seed corpus made from ../shared/corpus, examples/, machines/ and tests/data (copied to a
-# scratch folder, not kept). Findings go to fuzz/findings/.
+# scratch folder, not kept). Findings go to fuzz/findings/, and the script fails on one.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
-scripts/bootstrap.sh build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DNDCOMP_BUILD_FUZZERS=ON \
+NDCOMP_EXTRA_PACKAGES="clang-14 libclang-rt-14-dev" scripts/bootstrap.sh build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DNDCOMP_BUILD_FUZZERS=ON \
   -DBUILD_TESTING=OFF -DNDCOMP_WARNINGS_AS_ERRORS=OFF
 seeds=$(mktemp -d)
 trap 'rm -rf "$seeds"' EXIT
