@@ -15,6 +15,7 @@ option(NDCOMP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (needs clang)"
 include(CTest)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(NdcompWarnings)
 
 find_package(fmt REQUIRED)
@@ -35,6 +36,21 @@ add_subdirectory(estimator)
 add_subdirectory(emitter)
 add_subdirectory(compensator)
 add_subdirectory(programs)
+
+# The library for CAM pipelines: `find_package(ndcomp)` and `ndcomp::ndcomp` (every module), or
+# a module alone (ndcomp::parser, ndcomp::compensator, ...); examples/embed uses it.
+add_library(ndcomp_all INTERFACE)
+set_target_properties(ndcomp_all PROPERTIES EXPORT_NAME ndcomp)
+target_link_libraries(ndcomp_all INTERFACE ndcomp::core ndcomp::parser ndcomp::kinematics ndcomp::testpiece
+                      ndcomp::predictor ndcomp::estimator ndcomp::emitter ndcomp::compensator)
+install(TARGETS ndcomp_all EXPORT ndcompTargets)
+set(package_dir ${CMAKE_INSTALL_LIBDIR}/cmake/ndcomp)
+install(EXPORT ndcompTargets NAMESPACE ndcomp:: DESTINATION ${package_dir})
+include(CMakePackageConfigHelpers)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ndcompConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES cmake/ndcompConfig.cmake cmake/Finddtl.cmake ${CMAKE_CURRENT_BINARY_DIR}/ndcompConfigVersion.cmake
+        DESTINATION ${package_dir})
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

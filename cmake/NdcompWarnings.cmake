@@ -16,13 +16,22 @@ if(NDCOMP_BUILD_FUZZERS)
   target_link_options(ndcomp_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
 
-# One call per module library: alias, include directory, warnings.
+set_target_properties(ndcomp_warnings PROPERTIES EXPORT_NAME warnings)
+set_target_properties(ndcomp_sanitizers PROPERTIES EXPORT_NAME sanitizers)
+install(TARGETS ndcomp_warnings ndcomp_sanitizers EXPORT ndcompTargets)
+
+# One call per module library: alias, include directory, warnings, installed as ndcomp::name
+# with its headers.
 function(ndcomp_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(ndcomp_${name} ${ARG_SOURCES})
   add_library(ndcomp::${name} ALIAS ndcomp_${name})
+  set_target_properties(ndcomp_${name} PROPERTIES EXPORT_NAME ${name})
   target_include_directories(ndcomp_${name} PUBLIC
-                             $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+                             $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(ndcomp_${name} PUBLIC ${ARG_PUBLIC_DEPS} ndcomp_sanitizers
                         PRIVATE ${ARG_PRIVATE_DEPS} ndcomp_warnings)
+  install(TARGETS ndcomp_${name} EXPORT ndcompTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()

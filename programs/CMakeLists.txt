@@ -3,3 +3,4 @@ add_executable(ndcomp ndcomp.cpp cli_support.cpp check_command.cpp compensate_co
 target_compile_definitions(ndcomp PRIVATE NDCOMP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(ndcomp PRIVATE ndcomp::parser ndcomp::emitter ndcomp::kinematics ndcomp::testpiece ndcomp::predictor ndcomp::estimator ndcomp::compensator CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json TBB::tbb ndcomp_warnings)
+install(TARGETS ndcomp)

@@ -24,3 +24,8 @@ add_subdirectory(estimator)
 add_subdirectory(emitter)
 add_subdirectory(compensator)
 add_subdirectory(programs)
+
+# The embedding API: examples/embed built against the installed package.
+add_test(NAME Install.EmbedExampleBuildsAgainstTheInstalledPackage
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/embed_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CXX_COMPILER} ${CMAKE_BUILD_TYPE})
