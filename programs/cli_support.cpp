@@ -77,4 +77,14 @@ Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_p
   return file->commit();
 }
 
+void add_json_flag(CLI::App& cmd, bool& json, const std::string& output) {
+  cmd.add_flag("--json", json, "Print the summary JSON (as --summary writes it; schema in the README) on standard "
+                               "output instead of the table");
+  cmd.parse_complete_callback([&json, &output] {
+    if (json && output == "-") {
+      throw CLI::ValidationError("--json", "prints on standard output; write the output to a file, not '-'");
+    }
+  });
+}
+
 }  // namespace ndcomp::cli

@@ -54,6 +54,10 @@ std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_na
 Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_path, std::string_view summary,
                                    const std::string& protected_input);
 
+/// Adds `--json` to a command whose `-o` file is its main output: the summary JSON on standard
+/// output in place of the table; refused (usage error) with `-o -`, which takes standard output.
+void add_json_flag(CLI::App& cmd, bool& json, const std::string& output);
+
 /// Prints `message` (already `file: error: ...` formatted) to stderr.
 void report(const std::string& message);
 

@@ -25,6 +25,7 @@ Runner add_compensate_command(CLI::App& app) {
     double cap_deg = 2.0;
     bool tip_only = false;
     bool quiet = false;
+    bool json = false;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -62,6 +63,7 @@ Runner add_compensate_command(CLI::App& app) {
                 "Move each point by the whole tracking error (lag along the path included) instead of the "
                 "contour error: for comparison");
   cmd->add_option("--summary", o->summary, "Summary JSON");
+  add_json_flag(*cmd, o->json, o->output);
   cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no table");
   o->read.add_to(*cmd);
   return [o]() {
@@ -109,10 +111,14 @@ Runner add_compensate_command(CLI::App& app) {
                          "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "turn", "inserted");
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {
       const comp::Iteration& i = c->iterations[k];
-      table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", k,
+      if (!i.not_predicted.empty()) {
+        table += fmt::format("  {:>4} not predicted (taken as worse): {}\n", k, i.not_predicted);
+      } else {
+        table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", k,
                            i.nd_max, i.nd_rms, i.classic_max, i.classic_rms, units::rad_to_deg(i.orientation_max_rad),
                            i.form_error_mm, i.largest_correction_mm, units::rad_to_deg(i.largest_turn_rad), i.inserted,
                            k == c->best ? "  <- written" : "");
+      }
       j["iterations"].push_back({{"nd_max_mm", i.nd_max},
                                  {"nd_rms_mm", i.nd_rms},
                                  {"classic_max_mm", i.classic_max},
@@ -124,7 +130,8 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"largest_turn_deg", units::rad_to_deg(i.largest_turn_rad)},
                                  {"capped", i.capped},
                                  {"at_limit", i.at_limit},
-                                 {"inserted", i.inserted}});
+                                 {"inserted", i.inserted},
+                                 {"not_predicted", i.not_predicted.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(i.not_predicted)}});
     }
     table += "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
     if (const comp::Iteration& b = c->iterations[c->best]; b.capped > 0 || b.at_limit > 0) {
@@ -138,7 +145,11 @@ Runner add_compensate_command(CLI::App& app) {
       report(written.error());
       return kExitBadInput;
     }
-    if (!o->quiet) (o->output == "-" ? std::cerr : std::cout) << table;
+    if (o->json) {
+      std::cout << j.dump(2) << "\n";
+    } else if (!o->quiet) {
+      (o->output == "-" ? std::cerr : std::cout) << table;
+    }
     return kExitOk;
   };
 }

@@ -76,6 +76,7 @@ Runner add_estimate_command(CLI::App& app) {
     bool final_only = false;
     double delta_max = 1e-4;
     bool quiet = false;
+    bool json = false;
     ReadOptions read;
   };
   auto o = std::make_shared<Options>();
@@ -92,6 +93,7 @@ Runner add_estimate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Errors CSV ('-' for standard output)")->required();
   cmd->add_option("--summary", o->summary, "Summary JSON");
+  add_json_flag(*cmd, o->json, o->output);
   cmd->add_option("--matching", o->matching, "zone: distance to the transformed curve (ISO 1101); "
                                              "paper: the paper's fixed nearest-point pairs")
       ->check(CLI::IsMember({"zone", "paper"}))->capture_default_str();
@@ -254,8 +256,13 @@ Runner add_estimate_command(CLI::App& app) {
     table += fmt::format("  form error 2 xi {:.6f} mm; M: R ({:.4f}, {:.4f}, {:.4f}) mrad, T ({:.4f}, "
                          "{:.4f}, {:.4f}) mm; {} re-solves\n", 2 * result.xi, m.rx * 1e3, m.ry * 1e3,
                          m.rz * 1e3, m.t.x(), m.t.y(), m.t.z(), result.resolves);
-    if (o->output != "-") std::cout << table;
-    else if (!o->quiet) std::cerr << table;
+    if (o->json) {
+      std::cout << j.dump(2) << "\n";
+    } else if (o->output != "-") {
+      std::cout << table;
+    } else if (!o->quiet) {
+      std::cerr << table;
+    }
     return kExitOk;
   };
 }

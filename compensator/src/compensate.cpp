@@ -134,6 +134,13 @@ bool repeatable(const nc::Program& program, const nc::Block& b) {
   return true;
 }
 
+bool has_word(const nc::Program& program, const nc::Block& b, char letter) {
+  for (const nc::Word* w = program.begin_words(b); w != program.end_words(b); ++w) {
+    if (w->letter == letter) return true;
+  }
+  return false;
+}
+
 /// The stretch of its run between the stops around each node (a stop: its own place): what
 /// the averages may mix. Across a stop the errors are of another motion (the plunge before a
 /// contour).
@@ -226,28 +233,54 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   auto place_of = [&](std::size_t point) { return ideal.position(ideal.vertex(point)); };
 
   // One node at the end of every linear feed move (arcs keep their programmed geometry), in
-  // program order; inserted nodes join them, sorted by (move, fraction).
+  // program order; inserted nodes join them, sorted by (move, fraction). Only where the block
+  // makes that one move and no other: the corrected words are the block's, and a block run
+  // twice (a subprogram called twice) or making several moves (a canned cycle) has one text
+  // for all of them. Not at an arc's start either: the arc would no longer start on its circle.
+  std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
+  for (const nc::Move& mv : tp.moves) ++moves_of_block[mv.block];
   std::vector<Node> nodes;
   std::vector<std::size_t> segment_of(tp.moves.size(), 0);
   for (std::size_t i = 0; i < path->segments.size(); ++i) {
     const pred::Segment& g = path->segments[i];
     segment_of[g.move] = i;
+    const nc::Move& mv = tp.moves[g.move];
+    const bool next_is_arc = g.move + 1 < tp.moves.size() && (tp.moves[g.move + 1].kind == nc::MoveKind::kArcCw ||
+                                                              tp.moves[g.move + 1].kind == nc::MoveKind::kArcCcw);
+    if (moves_of_block[mv.block] != 1 || next_is_arc) continue;
     // A rapid's end starts the feed run after it: a point of the ideal path too, and a stop.
     const bool starts_run = g.rapid && i + 1 < path->segments.size() && !path->segments[i + 1].rapid &&
                             tp.moves[path->segments[i + 1].move].kind == nc::MoveKind::kLinear;
-    if (tp.moves[g.move].kind != nc::MoveKind::kLinear && !starts_run) continue;
+    if (mv.kind != nc::MoveKind::kLinear && !starts_run) continue;
     Node n = node_on(m, g, 1.0, place_of(programmed.ends[i]));
     n.pinned = g.stop_at_end;
     nodes.push_back(n);
   }
+  // A corrected block's words carry over to the next move where its block lacks them (a
+  // "G01 Y5" after a corrected "G01 X10 Y3" keeps the corrected X): where the next move is no
+  // node's, the words are written there too with their programmed values, so that it moves
+  // as programmed. That needs a block of its own for that move alone, a line or a rapid;
+  // otherwise the node stays as programmed (the demo's retract before a subprogram run twice).
+  std::vector<std::uint8_t> node_at(tp.moves.size() + 1, 0);
+  for (bool dropped = true; dropped;) {
+    dropped = false;
+    std::fill(node_at.begin(), node_at.end(), 0);
+    for (const Node& n : nodes) node_at[n.move] = 1;
+    std::erase_if(nodes, [&](const Node& n) {
+      const std::size_t j = n.move + 1;
+      if (j >= tp.moves.size() || node_at[j]) return false;
+      const nc::Move& next = tp.moves[j];
+      const bool keeps = moves_of_block[next.block] == 1 && (next.kind == nc::MoveKind::kLinear || next.kind == nc::MoveKind::kRapid);
+      dropped = dropped || !keeps;
+      return !keeps;
+    });
+  }
 
-  // Blocks of one move only can be split (not a canned cycle's), and only those a copy of
-  // which does nothing but move.
+  // Blocks of one move only can be split, and only those a copy of which does nothing but move.
   std::vector<std::uint8_t> splittable(tp.moves.size(), 0);
   for (std::size_t i = 0; i < tp.moves.size(); ++i) {
     const std::uint32_t b = tp.moves[i].block;
-    splittable[i] = b > 0 && (i == 0 || tp.moves[i - 1].block != b) && (i + 1 == tp.moves.size() || tp.moves[i + 1].block != b) &&
-                    repeatable(program, program.blocks[b]);
+    splittable[i] = b > 0 && moves_of_block[b] == 1 && repeatable(program, program.blocks[b]);
   }
   emit::StyleBook styles(program, kCorrectedDecimals);  // as corrected_text writes
   auto where = [&](const Node& n) { return fmt::format("{}:{}", program.file, program.blocks[tp.moves[n.move].block].line); };
@@ -354,19 +387,28 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const auto summary = pred::simulate(program, *corrected, m, [&](const kin::TraceSample& s) {
       if (!s.rapid) samples.add(s);
     });
-    if (!summary) return Error{summary.error()};
-    est::EstimateOptions eo;
-    eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
-    est::Estimate e = est::estimate(ideal, samples, eo);
-    const est::ErrorStats st = est::error_stats(e.samples);
+    if (!summary && iteration == 0) return Error{summary.error()};
     Iteration it;
-    it.nd_max = st.nd.max;
-    it.nd_rms = st.nd.rms;
-    it.classic_max = st.classic.max;
-    it.classic_rms = st.classic.rms;
-    it.orientation_max_rad = st.orientation_rad.max;
-    it.orientation_rms_rad = st.orientation_rad.rms;
-    it.form_error_mm = 2 * e.xi;
+    est::Estimate e;
+    if (summary) {
+      est::EstimateOptions eo;
+      eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
+      e = est::estimate(ideal, samples, eo);
+      const est::ErrorStats st = est::error_stats(e.samples);
+      it.nd_max = st.nd.max;
+      it.nd_rms = st.nd.rms;
+      it.classic_max = st.classic.max;
+      it.classic_rms = st.classic.rms;
+      it.orientation_max_rad = st.orientation_rad.max;
+      it.orientation_rms_rad = st.orientation_rad.rms;
+      it.form_error_mm = 2 * e.xi;
+    } else {
+      // The corrected program cannot be run as planned (the interpolator cannot keep an axis
+      // within its limits where the correction bends the path): a much worse iteration.
+      it.not_predicted = summary.error();
+      it.nd_max = it.nd_rms = it.classic_max = it.classic_rms = std::numeric_limits<double>::infinity();
+      it.orientation_max_rad = it.orientation_rms_rad = it.form_error_mm = std::numeric_limits<double>::infinity();
+    }
     for (const Node& n : nodes) {
       it.largest_correction_mm = std::max(it.largest_correction_mm, n.correction.norm());
       it.largest_turn_rad = std::max(it.largest_turn_rad, n.turn.norm());
@@ -534,6 +576,17 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       out.edit.insert_after(mv.block - 1, mv.block, values);
     } else if (!n.correction.isZero() || !n.turn.isZero() || split) {
       for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
+      // The next move, if no node's, as programmed (see node_at above).
+      if (const std::size_t j = n.move + 1; j < tp.moves.size() && !node_at[j]) {
+        const nc::Move& next = tp.moves[j];
+        for (const emit::WordValue& w : values) {
+          if (w.letter == 'F' || has_word(program, program.blocks[next.block], w.letter)) continue;
+          const auto a = static_cast<int>(std::find(kin::kAxisLetters.begin(), kin::kAxisLetters.end(), w.letter) -
+                                          kin::kAxisLetters.begin());
+          const double v = next.end[static_cast<std::size_t>(a)];
+          out.edit.set(next.block, w.letter, kin::is_rotary(a) ? v / units::kRadPerDeg : v);
+        }
+      }
     }
   }
   for (const Node& n : best) out.points += n.pinned ? 0 : 1;

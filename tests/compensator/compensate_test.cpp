@@ -152,6 +152,17 @@ TEST(Compensate, EndToEndFromALogOfTheMachine) {
   EXPECT_LT(after_rms, 0.05 * before_rms);
 }
 
+/// A shipped example's text, parsed and resolved.
+struct Example {
+  std::string text;
+  test::Resolved original;
+};
+Example example(const char* name) {
+  Example e{test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc")), {}};
+  e.original = test::run(e.text);
+  return e;
+}
+
 /// The number after `letter` in an NC line (NaN when absent).
 double word(const std::string& line, char letter) {
   const std::size_t at = line.find(letter);
@@ -160,8 +171,7 @@ double word(const std::string& line, char letter) {
 
 TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
   const kin::Machine m = *kin::load_machine("ab-table").machine;
-  const std::string text = test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc");
-  const test::Resolved original = test::run(text);
+  const auto [text, original] = example("s-path");
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
   options.objective = Objective::kClassic;
@@ -373,6 +383,30 @@ TEST(Compensate, SharpCornersAreStopsAndStayWhereTheyAre) {
   const std::string corrected = corrected_text(original.parsed.program, *c);
   EXPECT_TRUE(test::run(corrected).ok());
   EXPECT_NEAR(nd_of(corrected, original, m).first, c->iterations[c->best].nd_max, 1e-4);
+}
+
+TEST(Compensate, BlocksRunTwiceOrStartingAnArcKeepTheirWords) {
+  // The shipped demo calls a subprogram twice (M98 P1000 L2) whose plunge starts two arcs: its
+  // blocks have one text for both runs, and an arc's start is part of the arc, so they stay
+  // as programmed, and so does the retract before the call (its corrected words would carry
+  // over into the subprogram's moves, which lack A and B); the rest is corrected, and the
+  // figures are the written program's (before both rules: 0.096 mm written, 0.034 predicted).
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const auto [text, original] = example("five_axis_demo");
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.iterations = 3;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  const std::string corrected = corrected_text(original.parsed.program, *c);
+  const std::vector<std::string> a = lines_of(text), b = lines_of(corrected);
+  const auto sub = std::find(b.begin(), b.end(), "%1000");
+  ASSERT_NE(sub, b.end());
+  EXPECT_TRUE(std::equal(sub, b.end(), std::find(a.begin(), a.end(), "%1000")));
+  const auto [before, unused] = nd_of(text, original, m);
+  const auto [after, unused2] = nd_of(corrected, original, m);
+  EXPECT_NEAR(after, c->iterations[c->best].nd_max, 1e-4);
+  EXPECT_LT(after, 0.5 * before);  // measured: 0.130 -> 0.047 mm
 }
 
 TEST(Compensate, CorpusFiveAxisProgramCompensates) {

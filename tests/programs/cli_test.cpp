@@ -530,6 +530,28 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   EXPECT_EQ(ndcomp(compensate).err.find("compensate: "), std::string::npos);
 }
 
+TEST_F(Cli, JsonOnStandardOutputIsTheSummary) {
+  // estimate and compensate --json: the summary JSON (as --summary writes it) in place of the
+  // table; with -o -, which takes standard output, a usage error.
+  ASSERT_EQ(ndcomp(fmt::format("simulate {} -o '{}'", kExample, path("t.csv"))).code, 0);
+  RunResult e = ndcomp(fmt::format("estimate '{}' --program {} -o '{}' --summary '{}' --json", path("t.csv"), kExample,
+                                   path("e.csv"), path("e.json")));
+  ASSERT_EQ(e.code, 0) << e.err;
+  EXPECT_EQ(e.out, test::slurp(path("e.json")));
+  EXPECT_TRUE(nlohmann::json::parse(e.out).contains("nd_mm"));
+  RunResult c = ndcomp(fmt::format("compensate {} --iterations 1 -o '{}' --summary '{}' --json", kExample, path("c.nc"),
+                                   path("c.json")));
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(c.out, test::slurp(path("c.json")));
+  EXPECT_EQ(nlohmann::json::parse(c.out)["iterations"].size(), 2u);
+  for (const char* command : {"estimate t.csv --program examples/s-path.nc", "compensate examples/s-path.nc"}) {
+    RunResult bad = ndcomp(fmt::format("{} -o - --json", command));
+    EXPECT_EQ(bad.code, 2) << command;
+    EXPECT_NE(bad.err.find("--json"), std::string::npos) << bad.err;
+    EXPECT_TRUE(bad.out.empty()) << bad.out;
+  }
+}
+
 TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   const std::string args = fmt::format("compensate examples/s-path.nc --iterations 3 -o '{}' --summary '{}'",
                                        path("c.nc"), path("c.json"));
@@ -547,7 +569,7 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   const auto ordered = nlohmann::ordered_json::parse(test::slurp(path("c.json")));
   EXPECT_EQ(keys(ordered), "program machine objective points inserted best iterations ");
   EXPECT_EQ(keys(ordered["iterations"][0]), "nd_max_mm nd_rms_mm classic_max_mm classic_rms_mm orient_max_deg orient_rms_deg "
-                                      "form_error_mm largest_correction_mm largest_turn_deg capped at_limit inserted ");
+                                      "form_error_mm largest_correction_mm largest_turn_deg capped at_limit inserted not_predicted ");
   const std::size_t best = j["best"];
   EXPECT_LT(j["iterations"][best]["nd_max_mm"].get<double>(), 0.5 * j["iterations"][0]["nd_max_mm"].get<double>());
   // The corrected program: the header comment, then the original blocks with coordinates changed.

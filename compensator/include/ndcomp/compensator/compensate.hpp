@@ -55,6 +55,9 @@ struct Iteration {
   std::size_t capped = 0;        ///< points held at the cap
   std::size_t at_limit = 0;      ///< points whose correction was reduced to keep an axis within its limits
   std::size_t inserted = 0;      ///< points inserted so far
+  /// Why the corrected program could not be predicted (then the figures are infinite and the
+  /// iteration counts as a much worse one); empty when it was.
+  std::string not_predicted;
 };
 
 struct Compensation {
