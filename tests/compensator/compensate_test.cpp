@@ -409,6 +409,26 @@ TEST(Compensate, BlocksRunTwiceOrStartingAnArcKeepTheirWords) {
   EXPECT_LT(after, 0.5 * before);  // measured: 0.130 -> 0.047 mm
 }
 
+TEST(Compensate, AnUncorrectedNextMoveKeepsItsProgrammedAxes) {
+  // Words carry over to the next block that lacks them: after the corrected last feed point the
+  // retract "G00 Z-90" would keep the corrected X Y A B; it gets them with their programmed
+  // values instead, and the rapid after it stays as written.
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const std::string text =
+      "G21 G90 G94 G17\nG00 X0 Y0 Z-100 A10 B10\nG01 X10 Y2 F3000\nG01 X20 Y4.5\nG01 X30 Y6\nG00 Z-90\nG00 X0 Y0\nM30\n";
+  const test::Resolved original = test::run(text);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.iterations = 2;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  const std::vector<std::string> b = lines_of(corrected_text(original.parsed.program, *c));
+  ASSERT_GE(b.size(), 4u);
+  EXPECT_NE(b[b.size() - 4], "G01 X30 Y6");  // corrected
+  EXPECT_EQ(b[b.size() - 3], "G00 X30.0000 Y6.0000 Z-90 A10.0000 B10.0000");
+  EXPECT_EQ(b[b.size() - 2], "G00 X0 Y0");
+}
+
 TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
   // tilted A, every block ending in a stop; it compensates without error, reads back, and the
