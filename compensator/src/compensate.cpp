@@ -26,8 +26,8 @@ constexpr int kLimitHalvings = 20;  // of a correction that would take an axis b
 constexpr double kSlowShare = 0.98;
 constexpr int kJunctionRounds = 8;
 // An iteration up to kAcceptWorse times the best one's objective is stepped from (not reverted):
-// the minimax ND MAX does not fall at every step (butterfly: 94.3 % cut with 1.1, 97.0 % with
-// 1.25 and 1.5).
+// the minimax ND MAX does not fall at every step (S-path on the end-to-end seed-3 machine:
+// 94.8 % cut with 1.0 and 1.1, 97.0 % with 1.25; butterfly 96.7 / 96.6 / 97.6 %).
 constexpr double kAcceptWorse = 1.25;
 constexpr double kTurnDamping = 0.05;  // of the rotary axes' least squares: at most 10x the turn where singular
 
@@ -134,13 +134,6 @@ bool repeatable(const nc::Program& program, const nc::Block& b) {
   return true;
 }
 
-bool has_word(const nc::Program& program, const nc::Block& b, char letter) {
-  for (const nc::Word* w = program.begin_words(b); w != program.end_words(b); ++w) {
-    if (w->letter == letter) return true;
-  }
-  return false;
-}
-
 /// The stretch of its run between the stops around each node (a stop: its own place): what
 /// the averages may mix. Across a stop the errors are of another motion (the plunge before a
 /// contour).
@@ -236,7 +229,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   // program order; inserted nodes join them, sorted by (move, fraction). Only where the block
   // makes that one move and no other: the corrected words are the block's, and a block run
   // twice (a subprogram called twice) or making several moves (a canned cycle) has one text
-  // for all of them. Not at an arc's start either: the arc would no longer start on its circle.
+  // for all of them.
   std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
   for (const nc::Move& mv : tp.moves) ++moves_of_block[mv.block];
   std::vector<Node> nodes;
@@ -245,9 +238,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const pred::Segment& g = path->segments[i];
     segment_of[g.move] = i;
     const nc::Move& mv = tp.moves[g.move];
-    const bool next_is_arc = g.move + 1 < tp.moves.size() && (tp.moves[g.move + 1].kind == nc::MoveKind::kArcCw ||
-                                                              tp.moves[g.move + 1].kind == nc::MoveKind::kArcCcw);
-    if (moves_of_block[mv.block] != 1 || next_is_arc) continue;
+    if (moves_of_block[mv.block] != 1) continue;
     // A rapid's end starts the feed run after it: a point of the ideal path too, and a stop.
     const bool starts_run = g.rapid && i + 1 < path->segments.size() && !path->segments[i + 1].rapid &&
                             tp.moves[path->segments[i + 1].move].kind == nc::MoveKind::kLinear;
@@ -260,7 +251,8 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   // "G01 Y5" after a corrected "G01 X10 Y3" keeps the corrected X): where the next move is no
   // node's, the words are written there too with their programmed values, so that it moves
   // as programmed. That needs a block of its own for that move alone, a line or a rapid;
-  // otherwise the node stays as programmed (the demo's retract before a subprogram run twice).
+  // otherwise the node stays as programmed (the demo's retract before a subprogram run twice;
+  // an arc's start, which would no longer lie on its circle).
   std::vector<std::uint8_t> node_at(tp.moves.size() + 1, 0);
   for (bool dropped = true; dropped;) {
     dropped = false;
@@ -579,12 +571,10 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       // The next move, if no node's, as programmed (see node_at above).
       if (const std::size_t j = n.move + 1; j < tp.moves.size() && !node_at[j]) {
         const nc::Move& next = tp.moves[j];
-        for (const emit::WordValue& w : values) {
-          if (w.letter == 'F' || has_word(program, program.blocks[next.block], w.letter)) continue;
-          const auto a = static_cast<int>(std::find(kin::kAxisLetters.begin(), kin::kAxisLetters.end(), w.letter) -
-                                          kin::kAxisLetters.begin());
+        for (int a = 0; a < kin::kAxisCount; ++a) {
+          if (!written_axis(m, n, a) || program.find_word(program.blocks[next.block], kin::kAxisLetters[a])) continue;
           const double v = next.end[static_cast<std::size_t>(a)];
-          out.edit.set(next.block, w.letter, kin::is_rotary(a) ? v / units::kRadPerDeg : v);
+          out.edit.set(next.block, kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v);
         }
       }
     }

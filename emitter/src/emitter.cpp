@@ -127,12 +127,7 @@ struct Formatter {
     Ref operator[](std::size_t i) { return {bits, i}; }
   };
 
-  bool has_letter(const Block& b, char letter) const {
-    for (const Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
-      if (w->letter == letter) return true;
-    }
-    return false;
-  }
+  bool has_letter(const Block& b, char letter) const { return p.find_word(b, letter) != nullptr; }
 
   /// The original text when it reads the same number as the replacement (keeps "X 1 0").
   static bool same_number(std::string_view old, const std::string& replacement) {
@@ -245,11 +240,7 @@ NumberStyle StyleBook::of(const Word* source_word, char letter) {
 }
 
 NumberStyle StyleBook::in_block(std::uint32_t block, char letter) {
-  const Block& b = p_.blocks[block];
-  for (const Word* w = p_.begin_words(b); w != p_.end_words(b); ++w) {
-    if (w->letter == letter) return of(w, letter);
-  }
-  return of(nullptr, letter);
+  return of(p_.find_word(p_.blocks[block], letter), letter);
 }
 
 double written_value(double value, const NumberStyle& style) {

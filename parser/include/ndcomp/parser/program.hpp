@@ -127,6 +127,13 @@ struct Program {
   [[nodiscard]] const Word* end_words(const Block& b) const {
     return words.data() + b.first_word + b.word_count;
   }
+  /// The first word of block `b` with `letter`; nullptr where it has none.
+  [[nodiscard]] const Word* find_word(const Block& b, char letter) const {
+    for (const Word* w = begin_words(b); w != end_words(b); ++w) {
+      if (w->letter == letter) return w;
+    }
+    return nullptr;
+  }
   /// Location of a byte offset inside block b.
   [[nodiscard]] SourceLocation location(const Block& b, std::uint32_t offset) const {
     return {b.line, offset - b.offset + 1};
