@@ -211,6 +211,41 @@ nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& 
 
 }  // namespace
 
+est::IdealPath ideal_path(const pred::ProgrammedPath& programmed) {
+  return {programmed.tips, programmed.axes, {}, programmed.breaks};
+}
+
+Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m) {
+  auto path = pred::build_path(program, tp, m);
+  if (!path) return Error{path.error()};
+  return ideal_path(pred::programmed_path(m, *path));
+}
+
+Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
+                              const est::IdealPath& ideal, const std::function<void(const kin::TraceSample&)>& each) {
+  Measurement out;
+  const auto summary = pred::simulate(program, tp, m, [&](const kin::TraceSample& s) {
+    if (s.rapid) return;
+    out.samples.add(s);
+    if (each) each(s);
+  });
+  if (!summary) return Error{summary.error()};
+  out.duration_s = summary->duration_s;
+  est::EstimateOptions eo;
+  eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
+  out.estimate = est::estimate(ideal, out.samples, eo);
+  const est::ErrorStats st = est::error_stats(out.estimate.samples);
+  Iteration& it = out.figures;
+  it.nd_max = st.nd.max;
+  it.nd_rms = st.nd.rms;
+  it.classic_max = st.classic.max;
+  it.classic_rms = st.classic.rms;
+  it.orientation_max_rad = st.orientation_rad.max;
+  it.orientation_rms_rad = st.orientation_rad.rms;
+  it.form_error_mm = 2 * out.estimate.xi;
+  return out;
+}
+
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options) {
   if (unsupported_units(program)) {
@@ -220,7 +255,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   auto path = pred::build_path(program, tp, m);
   if (!path) return Error{path.error()};
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
-  const est::IdealPath ideal(programmed.tips, programmed.axes, {}, programmed.breaks);
+  const est::IdealPath ideal = ideal_path(programmed);
   // A program point's place along the ideal path: its own vertex, not the nearest point (a
   // closed contour passes its start twice).
   auto place_of = [&](std::size_t point) { return ideal.position(ideal.vertex(point)); };
@@ -375,29 +410,19 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     auto corrected = corrected_toolpath(at);
     if (!corrected) return Error{corrected.error()};
     // Predict it and measure against the original ideal path.
-    est::ToolSamples samples;
-    const auto summary = pred::simulate(program, *corrected, m, [&](const kin::TraceSample& s) {
-      if (!s.rapid) samples.add(s);
-    });
-    if (!summary && iteration == 0) return Error{summary.error()};
+    auto measured = measure(program, *corrected, m, ideal);
+    if (!measured && iteration == 0) return Error{measured.error()};
     Iteration it;
+    est::ToolSamples samples;
     est::Estimate e;
-    if (summary) {
-      est::EstimateOptions eo;
-      eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
-      e = est::estimate(ideal, samples, eo);
-      const est::ErrorStats st = est::error_stats(e.samples);
-      it.nd_max = st.nd.max;
-      it.nd_rms = st.nd.rms;
-      it.classic_max = st.classic.max;
-      it.classic_rms = st.classic.rms;
-      it.orientation_max_rad = st.orientation_rad.max;
-      it.orientation_rms_rad = st.orientation_rad.rms;
-      it.form_error_mm = 2 * e.xi;
+    if (measured) {
+      it = measured->figures;
+      samples = std::move(measured->samples);
+      e = std::move(measured->estimate);
     } else {
       // The corrected program cannot be run as planned (the interpolator cannot keep an axis
       // within its limits where the correction bends the path): a much worse iteration.
-      it.not_predicted = summary.error();
+      it.not_predicted = measured.error();
       it.nd_max = it.nd_rms = it.classic_max = it.classic_rms = std::numeric_limits<double>::infinity();
       it.orientation_max_rad = it.orientation_rms_rad = it.form_error_mm = std::numeric_limits<double>::infinity();
     }

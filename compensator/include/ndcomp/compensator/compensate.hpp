@@ -11,9 +11,11 @@
 
 #include "ndcomp/core/expected.hpp"
 #include "ndcomp/emitter/emitter.hpp"
+#include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/kinematics/machine.hpp"
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/toolpath.hpp"
+#include "ndcomp/predictor/path.hpp"
 
 namespace ndcomp::comp {
 
@@ -67,6 +69,25 @@ struct Compensation {
   std::size_t best = 0;              ///< the iteration whose corrections are kept
   std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
 };
+
+/// The ideal path every prediction of a program is measured against: its programmed tool tips
+/// and axes on the machine.
+est::IdealPath ideal_path(const pred::ProgrammedPath& programmed);
+Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m);
+
+/// One prediction measured against an ideal path as the compensator measures it: the feed
+/// moves' samples (rapids left out) under one placement of the ideal path (the form of the
+/// whole contour). Iteration's correction counts are left 0.
+struct Measurement {
+  est::ToolSamples samples;
+  est::Estimate estimate;  ///< per sample, in the order of `samples`
+  Iteration figures;
+  double duration_s = 0;   ///< of the whole program
+};
+/// `each` sees every sample measured (the feed moves'), in order, as the estimate's samples.
+Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
+                              const est::IdealPath& ideal,
+                              const std::function<void(const kin::TraceSample&)>& each = {});
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach, and
 /// for programs the emitter cannot yet write corrected values for (G20, G91).
