@@ -35,6 +35,7 @@ add_subdirectory(predictor)
 add_subdirectory(estimator)
 add_subdirectory(emitter)
 add_subdirectory(compensator)
+add_subdirectory(report)
 add_subdirectory(programs)
 
 # The library for CAM pipelines: `find_package(ndcomp)` and `ndcomp::ndcomp` (every module), or
@@ -42,7 +43,7 @@ add_subdirectory(programs)
 add_library(ndcomp_all INTERFACE)
 set_target_properties(ndcomp_all PROPERTIES EXPORT_NAME ndcomp)
 target_link_libraries(ndcomp_all INTERFACE ndcomp::core ndcomp::parser ndcomp::kinematics ndcomp::testpiece
-                      ndcomp::predictor ndcomp::estimator ndcomp::emitter ndcomp::compensator)
+                      ndcomp::predictor ndcomp::estimator ndcomp::emitter ndcomp::compensator ndcomp::report)
 install(TARGETS ndcomp_all EXPORT ndcompTargets)
 set(package_dir ${CMAKE_INSTALL_LIBDIR}/cmake/ndcomp)
 install(EXPORT ndcompTargets NAMESPACE ndcomp:: DESTINATION ${package_dir})

@@ -47,7 +47,7 @@ Runner add_check_command(CLI::App& app) {
     if (!loaded) return kExitBadInput;
     if (!o->emit.empty()) {
       const std::string text = emit::emit(loaded->program, emit::ProgramEdit{});
-      auto written = write_file_atomically(o->emit, text, {o->in_place, o->input});
+      auto written = write_file_atomically(o->emit, text, {o->in_place, {o->input}});
       if (!written) {
         report(written.error());
         return kExitBadInput;

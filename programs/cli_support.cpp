@@ -68,9 +68,9 @@ std::optional<LoadedProgram> load_program(const std::string& path,
 }
 
 Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_path, std::string_view summary,
-                                   const std::string& protected_input) {
+                                   const std::vector<std::string>& protected_inputs) {
   if (summary_path.empty()) return out.commit();
-  auto file = OutputFile::open(summary_path, {.protected_input = protected_input});
+  auto file = OutputFile::open(summary_path, {.protected_inputs = protected_inputs});
   if (!file) return Error{file.error()};
   if (auto w = file->write(summary); !w) return w;
   if (auto c = out.commit(); !c) return c;

@@ -52,7 +52,7 @@ std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_na
 /// Commits `out` and, unless `summary_path` is empty, the summary JSON text with it: both files
 /// appear only when both are complete.
 Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_path, std::string_view summary,
-                                   const std::string& protected_input);
+                                   const std::vector<std::string>& protected_inputs);
 
 /// Adds `--json` to a command whose `-o` file is its main output: the summary JSON on standard
 /// output in place of the table; refused (usage error) with `-o -`, which takes standard output.

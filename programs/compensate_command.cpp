@@ -138,9 +138,9 @@ Runner add_compensate_command(CLI::App& app) {
       table += fmt::format("  written: {} points held at the cap ({} mm, {} deg), {} held back at an axis limit\n",
                            b.capped, o->settings.cap_mm, o->cap_deg, b.at_limit);
     }
-    auto out = OutputFile::open(o->output, {.protected_input = o->program});
+    auto out = OutputFile::open(o->output, {.protected_inputs = {o->program, o->machine}});
     Expected<bool> written = out ? out->write(text) : Expected<bool>{Error{out.error()}};
-    if (written) written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", o->program);
+    if (written) written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", {o->program, o->machine});
     if (!written) {
       report(written.error());
       return kExitBadInput;

@@ -6,27 +6,9 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "ndcomp/emitter/diff.hpp"
-#include "ndcomp/kinematics/kinematics.hpp"
+#include "ndcomp/report/report.hpp"
 
 namespace ndcomp::cli {
-namespace {
-
-/// Tool pose at a move's end: machine axes = work coordinates + the frame's origin; under
-/// RTCP (G43.4) the programmed X Y Z is the tool tip itself.
-emit::ToolPoint tool_point(const kin::Machine& machine, const nc::Toolpath& tp, const nc::Move& m) {
-  const nc::Frame& f = tp.frames[m.frame];
-  kin::JointVector q;
-  for (int i = 0; i < kin::kAxisCount; ++i) q[i] = m.end[i] + f.origin[i];
-  const kin::ToolPose pose = kin::forward(machine, q);
-  emit::ToolPoint p;
-  for (int i = 0; i < 3; ++i) {
-    p.tip[i] = m.tool_length == nc::ToolLength::kRtcp ? q[i] : pose.tip[i];
-    p.axis[i] = pose.axis[i];
-  }
-  return p;
-}
-
-}  // namespace
 
 Runner add_diff_command(CLI::App& app) {
   struct Options {
@@ -58,9 +40,7 @@ Runner add_diff_command(CLI::App& app) {
     if (!o->machine.empty()) {
       machine = load_machine_or_report(o->machine);
       if (!machine) return kExitBadInput;
-      tool_pose = [&machine](const nc::Toolpath& tp, const nc::Move& m) {
-        return tool_point(*machine, tp, m);
-      };
+      tool_pose = report::tool_pose_of(*machine);
     }
     const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath, tool_pose);
     if (o->json) {

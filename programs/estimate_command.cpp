@@ -195,7 +195,7 @@ Runner add_estimate_command(CLI::App& app) {
     }();
 
     // The errors CSV, in pieces of about 4 MB.
-    auto out = OutputFile::open(o->output, {.protected_input = o->trace});
+    auto out = OutputFile::open(o->output, {.protected_inputs = {o->trace, o->program, o->machine}});
     if (!out) {
       report(out.error());
       return kExitBadInput;
@@ -236,7 +236,7 @@ Runner add_estimate_command(CLI::App& app) {
     j["transform"] = {{"rx", m.rx}, {"ry", m.ry}, {"rz", m.rz}, {"tx", m.t.x()}, {"ty", m.t.y()}, {"tz", m.t.z()}};
     j["resolves"] = result.resolves;
     j["support"] = result.support;
-    written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", o->trace);
+    written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", {o->trace, o->program, o->machine});
     if (!written) {
       report(written.error());
       return kExitBadInput;

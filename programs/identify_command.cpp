@@ -138,7 +138,7 @@ Runner add_identify_command(CLI::App& app) {
     }
     const auto written = write_file_atomically(
         o->output, pred::updated_machine_text(*original, *machine, *id),
-        {.protected_input = o->machine});
+        {.protected_inputs = {o->machine, o->log}});
     if (!written) {
       report(written.error());
       return kExitBadInput;

@@ -52,7 +52,7 @@ Runner add_simulate_command(CLI::App& app) {
       }
       every = static_cast<std::size_t>(std::llround(n));
     }
-    auto out = OutputFile::open(o->output, {.protected_input = o->program});
+    auto out = OutputFile::open(o->output, {.protected_inputs = {o->program, o->machine}});
     if (!out) {
       report(out.error());
       return kExitBadInput;

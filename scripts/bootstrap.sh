@@ -9,7 +9,10 @@ shift || true
 
 packages=(cmake ninja-build g++ pkg-config libgtest-dev libgmock-dev libbenchmark-dev
           libfmt-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libeigen3-dev
-          libceres-dev libnlopt-cxx-dev libtbb-dev libdtl-dev ${NDCOMP_EXTRA_PACKAGES:-})
+          libceres-dev libnlopt-cxx-dev libtbb-dev libdtl-dev
+          gnuplot-nox  # the report's plots, run by ndcomp report
+          chromium     # the report's test renders the page in it
+          ${NDCOMP_EXTRA_PACKAGES:-})
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

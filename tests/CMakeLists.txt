@@ -23,6 +23,7 @@ add_subdirectory(predictor)
 add_subdirectory(estimator)
 add_subdirectory(emitter)
 add_subdirectory(compensator)
+add_subdirectory(report)
 add_subdirectory(programs)
 
 # The embedding API: examples/embed built against the installed package.

@@ -119,12 +119,10 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
     return f;
   }
   std::error_code ec;
-  if (!options.protected_input.empty() && options.protected_input != "-" &&
-      fs::exists(path, ec) && fs::equivalent(path, options.protected_input, ec) &&
-      !options.allow_overwrite_input) {
-    return Error{fmt::format(
-        "{}: error: output would overwrite the input; choose another output or pass --in-place",
-        path)};
+  for (const std::string& input : options.protected_inputs) {
+    if (input != "-" && !options.allow_overwrite_input && fs::exists(path, ec) && fs::equivalent(path, input, ec)) {
+      return Error{fmt::format("{}: error: output would overwrite the input {}; choose another output", path, input)};
+    }
   }
   if (fs::is_directory(path, ec)) {
     return Error{fmt::format("{}: error: is a directory, not a file", path)};

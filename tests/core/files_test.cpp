@@ -34,11 +34,11 @@ TEST_F(FilesTest, WritesAndReadsBack) {
 TEST_F(FilesTest, RefusesToOverwriteTheInput) {
   const std::string path = (dir_ / "in.nc").string();
   std::ofstream(path) << "original";
-  auto r = write_file_atomically(path, "new", {false, path});
+  auto r = write_file_atomically(path, "new", {false, {path}});
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().find("would overwrite the input"), std::string::npos);
   EXPECT_EQ(*read_file(path), "original");
-  ASSERT_TRUE(write_file_atomically(path, "new", {true, path}));
+  ASSERT_TRUE(write_file_atomically(path, "new", {true, {path}}));
   EXPECT_EQ(*read_file(path), "new");
 }
 

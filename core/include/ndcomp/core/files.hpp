@@ -3,6 +3,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ndcomp/core/expected.hpp"
 
@@ -13,10 +14,10 @@ Expected<std::string> read_file(const std::string& path);
 
 /// Options for write_file_atomically.
 struct WriteOptions {
-  /// Allow the output to be the same file as `protected_input` (`--in-place`).
+  /// Allow the output to be the same file as one of `protected_inputs`.
   bool allow_overwrite_input = false;
-  /// A path that must not be overwritten unless allow_overwrite_input; empty for none.
-  std::string protected_input;
+  /// The command's inputs: paths that must not be overwritten unless allow_overwrite_input.
+  std::vector<std::string> protected_inputs;
 };
 
 /// Writes `content` to `path` through a temporary file in the same directory, flushed and then

@@ -1,0 +1,128 @@
+// `ndcomp report`: the HTML page comparing an original program with its compensated one.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "ndcomp/core/files.hpp"
+#include "ndcomp/core/progress.hpp"
+#include "ndcomp/report/report.hpp"
+
+namespace ndcomp::cli {
+
+Runner add_report_command(CLI::App& app) {
+  struct Options {
+    std::string original, compensated, compensation;
+    std::string machine = kin::kDefaultMachine;
+    std::string output, png;
+    bool quiet = false;
+    ReadOptions read;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("report", "One self-contained HTML page: the original and the compensated "
+                                               "program predicted on the machine, their errors, plots and the "
+                                               "corrections (plots by gnuplot)");
+  cmd->add_option("--original", o->original, "The original program")->required();
+  cmd->add_option("--compensated", o->compensated, "The compensated program (as compensate wrote it)")->required();
+  cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name")->capture_default_str();
+  cmd->add_option("--compensation", o->compensation,
+                  "The summary JSON compensate wrote (--summary): adds the convergence plot");
+  cmd->add_option("-o,--output", o->output, "The HTML page ('-' for standard output)")->required();
+  cmd->add_option("--png", o->png, "Also write each plot as DIR/<plot>.png")->check(CLI::ExistingDirectory);
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal");
+  o->read.add_to(*cmd);
+  return [o]() {
+    const auto machine = load_machine_or_report(o->machine);
+    if (!machine) return kExitBadInput;
+    auto original = load_program(o->original, o->read);
+    auto compensated = load_program(o->compensated, o->read);
+    if (!original || !compensated) return kExitBadInput;
+    nlohmann::json compensation;
+    if (!o->compensation.empty()) {
+      auto text = read_file(o->compensation);
+      if (!text) {
+        report(text.error());
+        return kExitBadInput;
+      }
+      try {
+        compensation = nlohmann::json::parse(*text);
+      } catch (const nlohmann::json::parse_error& e) {
+        // nlohmann's byte offset, as line:column of the file
+        const std::size_t at = std::min(e.byte, text->size());
+        const std::size_t line_start = text->rfind('\n', at == 0 ? 0 : at - 1);
+        const auto line = std::count(text->begin(), text->begin() + static_cast<std::ptrdiff_t>(at), '\n') + 1;
+        report(fmt::format("{}:{}:{}: error: not JSON: {}", o->compensation, line,
+                           at - (line_start == std::string::npos ? 0 : line_start + 1) + (line_start == std::string::npos ? 1 : 0),
+                           e.what()));
+        return kExitBadInput;
+      }
+      if (!compensation.is_object() || !compensation.contains("iterations") || !compensation["iterations"].is_array()) {
+        report(fmt::format("{}: error: not the summary of ndcomp compensate (no \"iterations\" list)", o->compensation));
+        return kExitBadInput;
+      }
+    }
+    Progress progress("report", o->quiet);
+    auto step = [&](const std::string& what) {
+      if (progress.due()) progress.show(what);
+    };
+    step("predicting the original program");
+    auto ideal = comp::ideal_path(original->program, original->toolpath, *machine);
+    if (!ideal) {
+      report(ideal.error());
+      return kExitBadInput;
+    }
+    auto before = report::predict(original->program, original->toolpath, *machine, *ideal);
+    step("predicting the compensated program");
+    auto after = before ? report::predict(compensated->program, compensated->toolpath, *machine, *ideal) : before;
+    if (!before || !after) {
+      report((before ? after : before).error());
+      return kExitBadInput;
+    }
+    const emit::DiffResult diff = emit::diff(original->program, original->toolpath, compensated->program,
+                                             compensated->toolpath, report::tool_pose_of(*machine));
+    const report::Inputs in{original->program, compensated->program, *machine, *before, *after, diff, compensation,
+                            fmt::format("ndcomp {}", kVersion)};
+    const std::vector<report::Plot> plots = report::plots(in);
+    std::vector<std::string> svgs;
+    std::vector<std::pair<std::string, std::string>> pngs;  // path, image
+    for (const report::Plot& p : plots) {
+      step(fmt::format("plotting {}", p.id));
+      auto svg = report::render(p, report::Format::kSvg);
+      if (!svg) {
+        report("ndcomp: " + svg.error());
+        return kExitBadInput;
+      }
+      svgs.push_back(std::move(*svg));
+      if (o->png.empty()) continue;
+      auto png = report::render(p, report::Format::kPng);
+      if (!png) {
+        report("ndcomp: " + png.error());
+        return kExitBadInput;
+      }
+      pngs.emplace_back((std::filesystem::path(o->png) / (p.id + ".png")).string(), std::move(*png));
+    }
+    // Every file is written in full before any appears.
+    std::vector<OutputFile> files;
+    auto write = [&](const std::string& path, std::string_view content) -> Expected<bool> {
+      auto file = OutputFile::open(path, {.protected_inputs = {o->original, o->compensated, o->machine, o->compensation}});
+      if (!file) return Error{file.error()};
+      if (auto w = file->write(content); !w) return w;
+      files.push_back(std::move(*file));
+      return true;
+    };
+    Expected<bool> written = write(o->output, report::html(in, plots, svgs));
+    for (std::size_t k = 0; written && k < pngs.size(); ++k) written = write(pngs[k].first, pngs[k].second);
+    for (std::size_t k = 0; written && k < files.size(); ++k) written = files[k].commit();
+    if (!written) {
+      report(written.error());
+      return kExitBadInput;
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace ndcomp::cli

@@ -1,0 +1,85 @@
+#pragma once
+/// `ndcomp report`: one self-contained HTML page that compares the predicted path of an
+/// original program with that of its compensated program, both measured against the ORIGINAL
+/// ideal path as the compensator measures. The plots are gnuplot's (its SVG terminal, inline;
+/// its pngcairo terminal for `--png`), driven through a pipe with the data inline.
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/core/expected.hpp"
+#include "ndcomp/emitter/diff.hpp"
+#include "ndcomp/kinematics/machine.hpp"
+#include "ndcomp/parser/program.hpp"
+#include "ndcomp/parser/toolpath.hpp"
+
+namespace ndcomp::report {
+
+/// One program's prediction, per measured sample (the feed moves').
+struct Run {
+  comp::Measurement measured;
+  std::vector<double> t;                    ///< [s]
+  std::vector<std::uint32_t> line;          ///< source line of the block commanding it
+  std::vector<kin::JointVector> following;  ///< command - actual [mm | rad]
+};
+
+/// Predicts `tp` on `m` and measures it against `ideal` (the original program's).
+Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
+                      const est::IdealPath& ideal);
+
+/// Tool pose at a move's end, for `emit::diff`: machine axes = work coordinates + the frame's
+/// origin; under RTCP (G43.4) the programmed X Y Z is the tool tip itself. Keeps a reference to
+/// `machine`.
+emit::ToolPoseOf tool_pose_of(const kin::Machine& machine);
+
+/// A worst place of a run: where its ND error peaks.
+struct Place {
+  std::size_t sample = 0;
+  double nd_mm = 0;
+  std::uint32_t line = 0;
+};
+/// Worst places marked on the page, per program.
+inline constexpr std::size_t kWorstPlaces = 5;
+
+/// The `count` largest peaks of the ND error, largest first: samples as large as any within a
+/// twentieth of the run's samples, and that far from each other (so that a corner is marked once).
+std::vector<Place> worst_places(const Run& run, std::size_t count);
+
+/// Everything the page shows.
+struct Inputs {
+  const nc::Program& original;
+  const nc::Program& compensated;
+  const kin::Machine& machine;
+  const Run& before;  ///< the original program's prediction
+  const Run& after;   ///< the compensated program's
+  const emit::DiffResult& diff;  ///< original -> compensated, with tool-tip figures
+  /// The summary JSON of the `compensate` run that wrote the compensated program, or null.
+  nlohmann::json compensation;
+  std::string generator;  ///< "ndcomp 0.1.0", for the page's footer
+};
+
+/// A plot: gnuplot commands after the terminal line, its data inline.
+struct Plot {
+  std::string id;  ///< HTML id and --png file stem
+  std::string caption;
+  std::string script;
+  int width = 900, height = 420;  ///< [px]
+};
+
+/// Every plot of the page, in page order.
+std::vector<Plot> plots(const Inputs& in);
+
+enum class Format { kSvg, kPng };
+
+/// The plot rendered by gnuplot (the program `gnuplot`, or $NDCOMP_GNUPLOT). Fails with the
+/// reason when gnuplot cannot be started or reports an error.
+Expected<std::string> render(const Plot& plot, Format format);
+
+/// The page: `svgs[i]` is `plots[i]` rendered as SVG.
+std::string html(const Inputs& in, const std::vector<Plot>& plots, const std::vector<std::string>& svgs);
+
+}  // namespace ndcomp::report

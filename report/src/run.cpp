@@ -1,0 +1,68 @@
+// One program's prediction as the page shows it, and its worst places.
+#include <algorithm>
+#include <cstdlib>
+#include <deque>
+
+#include "ndcomp/kinematics/kinematics.hpp"
+#include "ndcomp/report/report.hpp"
+
+namespace ndcomp::report {
+
+Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
+                      const est::IdealPath& ideal) {
+  Run r;
+  auto measured = comp::measure(program, tp, m, ideal, [&](const kin::TraceSample& s) {
+    r.t.push_back(s.t);
+    r.line.push_back(s.line);
+    r.following.push_back(s.command - s.actual);
+  });
+  if (!measured) return Error{measured.error()};
+  r.measured = std::move(*measured);
+  return r;
+}
+
+emit::ToolPoseOf tool_pose_of(const kin::Machine& machine) {
+  return [&machine](const nc::Toolpath& tp, const nc::Move& m) {
+    const nc::Frame& f = tp.frames[m.frame];
+    kin::JointVector q;
+    for (int i = 0; i < kin::kAxisCount; ++i) q[i] = m.end[i] + f.origin[i];
+    const kin::ToolPose pose = kin::forward(machine, q);
+    emit::ToolPoint p;
+    for (int i = 0; i < 3; ++i) {
+      p.tip[i] = m.tool_length == nc::ToolLength::kRtcp ? q[i] : pose.tip[i];
+      p.axis[i] = pose.axis[i];
+    }
+    return p;
+  };
+}
+
+std::vector<Place> worst_places(const Run& run, std::size_t count) {
+  const auto& s = run.measured.estimate.samples;
+  const std::size_t n = s.size(), apart = std::max<std::size_t>(1, n / 20);
+  // The peaks: samples as large as any within `apart` of them (a monotone queue of the window's
+  // candidates for its maximum), so that the shoulders of a broad peak are not places of their own.
+  std::vector<std::size_t> peaks;
+  std::deque<std::size_t> window;
+  for (std::size_t right = 0; right < n + apart - 1; ++right) {
+    if (right < n) {
+      while (!window.empty() && s[window.back()].nd <= s[right].nd) window.pop_back();
+      window.push_back(right);
+    }
+    if (right + 1 < apart) continue;
+    const std::size_t k = right + 1 - apart;  // the window is [k - apart + 1, k + apart - 1]
+    while (window.front() + apart <= k) window.pop_front();
+    if (s[window.front()].nd <= s[k].nd) peaks.push_back(k);
+  }
+  std::stable_sort(peaks.begin(), peaks.end(), [&](std::size_t a, std::size_t b) { return s[a].nd > s[b].nd; });
+  std::vector<Place> out;
+  for (std::size_t k : peaks) {  // a plateau's samples are peaks alike: one of it
+    if (out.size() == count) break;
+    const bool near = std::any_of(out.begin(), out.end(), [&](const Place& p) {
+      return (k > p.sample ? k - p.sample : p.sample - k) < apart;
+    });
+    if (!near) out.push_back({k, s[k].nd, run.line[k]});
+  }
+  return out;
+}
+
+}  // namespace ndcomp::report

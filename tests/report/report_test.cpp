@@ -1,0 +1,158 @@
+// The report's pieces: its worst places, its plots as gnuplot renders them, the page.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <regex>
+#include <set>
+
+#include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/report/report.hpp"
+#include "test_support.hpp"
+
+namespace ndcomp {
+namespace {
+
+/// The S-path on the shipped machine, and its compensation after one iteration, as the
+/// report command puts them together (once for every test: the predictions take a while).
+struct Shipped {
+  kin::Machine machine = *kin::load_machine("ab-table").machine;
+  test::Resolved original, compensated;
+  comp::Compensation compensation;
+  std::unique_ptr<est::IdealPath> ideal;
+  std::unique_ptr<report::Run> before, after;
+  emit::DiffResult diff;
+
+  Shipped() {
+    original = test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc"), {},
+                         "s-<path>&.nc");
+    comp::CompensateOptions o;
+    o.iterations = 1;
+    compensation = *comp::compensate(original.parsed.program, original.tp(), machine, o);
+    compensated = test::run(comp::corrected_text(original.parsed.program, compensation), {}, "c.nc");
+    ideal = std::make_unique<est::IdealPath>(*comp::ideal_path(original.parsed.program, original.tp(), machine));
+    before = std::make_unique<report::Run>(*report::predict(original.parsed.program, original.tp(), machine, *ideal));
+    after = std::make_unique<report::Run>(
+        *report::predict(compensated.parsed.program, compensated.tp(), machine, *ideal));
+    diff = emit::diff(original.parsed.program, original.tp(), compensated.parsed.program, compensated.tp(),
+                      report::tool_pose_of(machine));
+  }
+  report::Inputs inputs(nlohmann::json summary = {}) const {
+    return {original.parsed.program, compensated.parsed.program, machine, *before, *after, diff, std::move(summary),
+            "ndcomp test"};
+  }
+};
+
+const Shipped& shipped() {
+  static const Shipped s;
+  return s;
+}
+
+TEST(Report, WorstPlacesAreThePeaksLargestFirstAndApart) {
+  report::Run r;
+  // 200 samples: a broad peak of 5 um at 50 (its shoulders higher than the peak at 150), a
+  // sharp one of 3 um at 150, 1 nm elsewhere; lines 1000 + k.
+  for (std::size_t k = 0; k < 200; ++k) {
+    est::SampleError e;
+    const double d50 = static_cast<double>(k) - 50, d150 = static_cast<double>(k) - 150;
+    e.nd = std::max(0.005 - 1e-5 * d50 * d50, 0.0) + (d150 == 0 ? 0.003 : 0.0);
+    e.nd = std::max(e.nd, 1e-6);
+    r.measured.estimate.samples.push_back(e);
+    r.line.push_back(static_cast<std::uint32_t>(1000 + k));
+  }
+  const auto places = report::worst_places(r, 3);
+  ASSERT_EQ(places.size(), 3u);
+  EXPECT_EQ(places[0].sample, 50u);
+  EXPECT_EQ(places[0].line, 1050u);
+  EXPECT_EQ(places[0].nd_mm, 0.005);
+  // The next largest samples are the broad peak's shoulders (40 is 4 um, 30 is 1 um): not peaks.
+  EXPECT_EQ(places[1].sample, 150u);
+  EXPECT_EQ(places[1].nd_mm, 0.003);
+  // The rest is flat at 1 nm: any of it is as large as its window, the first one left.
+  EXPECT_EQ(places[2].sample, 0u);
+  EXPECT_TRUE(report::worst_places(report::Run{}, 3).empty());
+}
+
+TEST(Report, PredictionsAreMeasuredAsTheCompensatorMeasures) {
+  const Shipped& s = shipped();
+  // The compensated program's figures are those the compensator reported for what it wrote.
+  const comp::Iteration& written = s.compensation.iterations[s.compensation.best];
+  EXPECT_NEAR(s.after->measured.figures.nd_max, written.nd_max, 1e-4);
+  EXPECT_NEAR(s.before->measured.figures.nd_max, s.compensation.iterations[0].nd_max, 1e-12);
+  EXPECT_EQ(s.before->t.size(), s.before->measured.estimate.samples.size());
+  EXPECT_EQ(s.after->following.size(), s.after->measured.estimate.samples.size());
+}
+
+TEST(Report, EveryPlotRendersAsSvgAndPng) {
+  const Shipped& s = shipped();
+  nlohmann::json summary{{"best", 1},
+                         {"iterations", {{{"nd_max_mm", 0.2}, {"nd_rms_mm", 0.1}, {"classic_max_mm", 0.5},
+                                          {"form_error_mm", 0.4}, {"not_predicted", nullptr}},
+                                         {{"nd_max_mm", 0.01}, {"nd_rms_mm", 0.005}, {"classic_max_mm", 0.3},
+                                          {"form_error_mm", 0.02}, {"not_predicted", nullptr}}}}};
+  std::vector<std::string> ids;
+  for (const report::Plot& p : report::plots(s.inputs(summary))) {
+    ids.push_back(p.id);
+    const auto svg = report::render(p, report::Format::kSvg);
+    ASSERT_TRUE(svg) << svg.error();
+    EXPECT_NE(svg->find("<svg"), std::string::npos) << p.id;
+    EXPECT_GT(std::count(svg->begin(), svg->end(), '\n'), 100) << p.id;
+    const auto png = report::render(p, report::Format::kPng);
+    ASSERT_TRUE(png) << png.error();
+    EXPECT_EQ(png->substr(0, 8), "\x89PNG\r\n\x1a\n") << p.id;
+  }
+  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "chromatogram", "convergence", "following", "corrections"}));
+  // Without the compensation's summary there is no convergence to show.
+  ids.clear();
+  for (const report::Plot& p : report::plots(s.inputs())) ids.push_back(p.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "chromatogram", "following", "corrections"}));
+}
+
+TEST(Report, GnuplotMissingOrFailingIsAClearError) {
+  const report::Plot bad{"bad", "", "plot $nothing_here with lines\n", 300, 200};
+  const auto failed = report::render(bad, report::Format::kSvg);
+  ASSERT_FALSE(failed);
+  EXPECT_NE(failed.error().find("gnuplot ('gnuplot') failed on plot 'bad'"), std::string::npos) << failed.error();
+  EXPECT_NE(failed.error().find("nothing_here"), std::string::npos) << failed.error();  // gnuplot's own message
+  ::setenv("NDCOMP_GNUPLOT", "/nonexistent/gnuplot", 1);
+  const auto missing = report::render(bad, report::Format::kSvg);
+  ::unsetenv("NDCOMP_GNUPLOT");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().find("cannot start gnuplot ('/nonexistent/gnuplot')"), std::string::npos) << missing.error();
+  EXPECT_NE(missing.error().find("gnuplot-nox"), std::string::npos);
+}
+
+TEST(Report, ThePageStandsAloneAndItsLinksLead) {
+  const Shipped& s = shipped();
+  const report::Inputs in = s.inputs();
+  const std::vector<report::Plot> plots = report::plots(in);
+  // Each plot as gnuplot's SVG begins.
+  const std::vector<std::string> svgs(plots.size(), "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" "
+                                                    "xmlns:xlink=\"http://www.w3.org/1999/xlink\"><use xlink:href='#gpPt1'/></svg>\n");
+  const std::string page = report::html(in, plots, svgs);
+  EXPECT_EQ(page.find("http"), std::string::npos);
+  EXPECT_EQ(page.find("<?xml"), std::string::npos);
+  EXPECT_NE(page.find("xlink:href='#errors-pt1'"), std::string::npos);  // each plot's own ids
+  // The file name is escaped wherever it appears.
+  EXPECT_EQ(page.find("s-<path>&.nc"), std::string::npos);
+  EXPECT_NE(page.find("s-&lt;path&gt;&amp;.nc"), std::string::npos);
+  for (const report::Plot& p : plots) EXPECT_NE(page.find(fmt::format("id=\"plot-{}\"", p.id)), std::string::npos);
+  EXPECT_NE(page.find("id=\"no-convergence\""), std::string::npos);
+  // Every link leads to a line of a program excerpt, and the worst lines are marked there.
+  const std::regex link("href=\"#((original|compensated)-L([0-9]+))\"");
+  std::size_t links = 0;
+  for (auto it = std::sregex_iterator(page.begin(), page.end(), link); it != std::sregex_iterator(); ++it, ++links) {
+    EXPECT_NE(page.find(fmt::format("<span id=\"{}\" class=\"worst\">", (*it)[1].str())), std::string::npos)
+        << (*it)[1];
+  }
+  EXPECT_EQ(links, 2 * report::kWorstPlaces);
+  // The summary's figures are the runs'.
+  EXPECT_NE(page.find(fmt::format("<th>ND error MAX</th><td>{:.2f}</td><td>{:.2f}</td>",
+                                  1e3 * s.before->measured.figures.nd_max, 1e3 * s.after->measured.figures.nd_max)),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace ndcomp
