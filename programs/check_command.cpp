@@ -19,6 +19,7 @@ Runner add_check_command(CLI::App& app) {
     bool json = false;
     std::string emit;
     bool in_place = false;
+    bool quiet = false;
     ReadOptions read;
   };
   auto o = std::make_shared<Options>();
@@ -35,10 +36,11 @@ Runner add_check_command(CLI::App& app) {
                   "Write the program back through the emitter to this file ('-' for standard "
                   "output); byte-identical to the input");
   cmd->add_flag("--in-place", o->in_place, "Allow --emit to write over the input");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   o->read.add_to(*cmd);
   return [o]() {
     std::vector<Diagnostic> diagnostics;
-    auto loaded = load_program(o->input, o->read, &diagnostics);
+    auto loaded = load_program(o->input, o->read, &diagnostics, o->quiet);
     if (o->json) {
       std::cout << nc::summary_json(o->input == "-" ? "<stdin>" : o->input,
                                     loaded ? &loaded->program : nullptr,

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "ndcomp/core/files.hpp"
+#include "ndcomp/core/progress.hpp"
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::cli {
@@ -41,7 +42,7 @@ std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_na
 
 std::optional<LoadedProgram> load_program(const std::string& path,
                                           const ReadOptions& options,
-                                          std::vector<Diagnostic>* collected) {
+                                          std::vector<Diagnostic>* collected, bool quiet) {
   auto note = [&](const Diagnostic& d) {
     report(d.format());
     if (collected) collected->push_back(d);
@@ -58,10 +59,21 @@ std::optional<LoadedProgram> load_program(const std::string& path,
   const std::string name = path == "-" ? "<stdin>" : path;
   nc::ParseOptions po;
   po.max_errors = options.max_errors;
-  nc::ParseResult parsed = nc::parse(name, std::move(*text), po);
+  nc::ParseResult parsed;
+  {
+    Progress bar("parsing " + name, quiet);  // erased before the diagnostics are printed
+    po.progress = [&](std::size_t done, std::size_t total) { bar.update(done >> 20, total >> 20, "MiB"); };
+    parsed = nc::parse(name, std::move(*text), po);
+  }
   for (const auto& d : parsed.diagnostics) note(d);
   if (!parsed.ok()) return std::nullopt;
-  nc::ResolveResult resolved = nc::resolve(parsed.program, options.resolve_options());
+  nc::ResolveResult resolved;
+  {
+    Progress bar("resolving " + name, quiet);
+    nc::ResolveOptions ro = options.resolve_options();
+    ro.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total, "blocks"); };
+    resolved = nc::resolve(parsed.program, ro);
+  }
   for (const auto& d : resolved.diagnostics) note(d);
   if (!resolved.ok()) return std::nullopt;
   return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath)};

@@ -41,10 +41,11 @@ struct LoadedProgram {
 };
 
 /// Reads, parses and resolves `path`, printing every diagnostic to stderr (and appending it to
-/// `collected` when given); nullopt when there was an error (the diagnostics say which).
+/// `collected` when given); nullopt when there was an error (the diagnostics say which). A long
+/// file shows a progress bar on a terminal unless `quiet`.
 std::optional<LoadedProgram> load_program(const std::string& path,
                                           const ReadOptions& options,
-                                          std::vector<Diagnostic>* collected = nullptr);
+                                          std::vector<Diagnostic>* collected = nullptr, bool quiet = false);
 
 /// Reads a machine file or shipped machine, printing its diagnostics; nullopt on error.
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name);

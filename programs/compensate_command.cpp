@@ -64,21 +64,22 @@ Runner add_compensate_command(CLI::App& app) {
                 "contour error: for comparison");
   cmd->add_option("--summary", o->summary, "Summary JSON");
   add_json_flag(*cmd, o->json, o->output);
-  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no table");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table");
   o->read.add_to(*cmd);
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    auto loaded = load_program(o->program, o->read);
+    auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic : comp::Objective::kNd;
     o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
     o->settings.correct_orientation = !o->tip_only;
     const auto c = [&] {
       Progress progress("compensate", o->quiet);  // erased before anything else is printed
-      o->settings.progress = [&](std::size_t k, std::size_t most) {
-        if (progress.due()) progress.show(fmt::format("prediction {} of at most {}", k + 1, most + 1));
-      };
+      // The bar counts predictions as if all were made; the run may end sooner.
+      const auto most = static_cast<std::size_t>(o->settings.iterations) + 1;
+      progress.update(0, most, "predictions");
+      o->settings.progress = [&](std::size_t k, std::size_t) { progress.update(k + 1, most, "predictions"); };
       return comp::compensate(loaded->program, loaded->toolpath, *machine, o->settings);
     }();
     if (!c) {

@@ -16,6 +16,7 @@ Runner add_diff_command(CLI::App& app) {
     bool csv = false;
     bool json = false;
     bool exit_code = false;
+    bool quiet = false;
     std::string machine;
     ReadOptions read;
   };
@@ -27,13 +28,14 @@ Runner add_diff_command(CLI::App& app) {
   auto* csv = cmd->add_flag("--csv", o->csv, "One CSV row per changed move");
   cmd->add_flag("--json", o->json, "JSON: summary, per-axis statistics, changed blocks")->excludes(csv);
   cmd->add_flag("--exit-code", o->exit_code, "Exit 1 when the programs differ (like cmp)");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   cmd->add_option("--machine,-m", o->machine,
                   "Also compare tool tip and tool axis through this machine's kinematics "
                   "(a machine file or a shipped machine's name)");
   o->read.add_to(*cmd);
   return [o]() {
-    auto a = load_program(o->a, o->read);
-    auto b = load_program(o->b, o->read);
+    auto a = load_program(o->a, o->read, nullptr, o->quiet);
+    auto b = load_program(o->b, o->read, nullptr, o->quiet);
     if (!a || !b) return kExitBadInput;
     emit::ToolPoseOf tool_pose;
     std::optional<kin::Machine> machine;

@@ -101,7 +101,7 @@ Runner add_estimate_command(CLI::App& app) {
                                           "finished contour, for every sample");
   cmd->add_option("--delta-max", o->delta_max, "Chord error of the ideal path's densification [mm]")
       ->check(CLI::Range(1e-7, 1.0))->capture_default_str();
-  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no table on stderr");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table on stderr");
   o->read.add_to(*cmd);
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
@@ -141,7 +141,7 @@ Runner add_estimate_command(CLI::App& app) {
     std::iota(rows.begin(), rows.end(), std::size_t{0});
     std::string source = o->trace + " (command)";
     if (!o->program.empty()) {
-      auto loaded = load_program(o->program, o->read);
+      auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
       if (!loaded) return kExitBadInput;
       auto path = pred::build_path(loaded->program, loaded->toolpath, *machine);
       if (!path) {
@@ -189,7 +189,7 @@ Runner add_estimate_command(CLI::App& app) {
     const est::Estimate result = [&] {
       Progress progress("estimate", o->quiet);
       options.progress = [&](std::size_t done, std::size_t total) {
-        if (progress.due()) progress.show(fmt::format("{} of {} samples", done, total));
+        progress.update(done, total, "samples");
       };
       return est::estimate(path, samples, options);
     }();

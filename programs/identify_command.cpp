@@ -101,7 +101,7 @@ Runner add_identify_command(CLI::App& app) {
                                          "scaled by 0.5, 2, 0.75, 1.5)")
       ->check(CLI::Range(1, 5))->capture_default_str();
   cmd->add_flag("--json", o->json, "Print the fit as JSON (schema in the README)");
-  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -123,7 +123,7 @@ Runner add_identify_command(CLI::App& app) {
     const auto id = [&] {
       Progress progress("identify", o->quiet);  // erased before anything else is printed
       options.progress = [&](std::size_t done, std::size_t axes) {
-        if (progress.due()) progress.show(fmt::format("{} of {} axes fitted", done, axes));
+        progress.update(done, axes, "axes fitted");
       };
       return pred::identify(*machine, *log, options);
     }();

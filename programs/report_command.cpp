@@ -33,13 +33,13 @@ Runner add_report_command(CLI::App& app) {
                   "The summary JSON compensate wrote (--summary): adds the convergence plot");
   cmd->add_option("-o,--output", o->output, "The HTML page ('-' for standard output)")->required();
   cmd->add_option("--png", o->png, "Also write each plot as DIR/<plot>.png")->check(CLI::ExistingDirectory);
-  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   o->read.add_to(*cmd);
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    auto original = load_program(o->original, o->read);
-    auto compensated = load_program(o->compensated, o->read);
+    auto original = load_program(o->original, o->read, nullptr, o->quiet);
+    auto compensated = load_program(o->compensated, o->read, nullptr, o->quiet);
     if (!original || !compensated) return kExitBadInput;
     nlohmann::json compensation;
     if (!o->compensation.empty()) {
@@ -65,18 +65,26 @@ Runner add_report_command(CLI::App& app) {
         return kExitBadInput;
       }
     }
-    Progress progress("report", o->quiet);
-    auto step = [&](const std::string& what) {
-      if (progress.due()) progress.show(what);
+    // The page is opened first, so that a refused output is told before the work; every file is
+    // committed only once all are written in full.
+    const WriteOptions protect{.protected_inputs = {o->original, o->compensated, o->machine, o->compensation}};
+    std::vector<OutputFile> files;
+    auto open = [&](const std::string& path) {
+      auto file = OutputFile::open(path, protect);
+      if (!file) report(file.error());
+      if (file) files.push_back(std::move(*file));
+      return file.has_value();
     };
-    step("predicting the original program");
+    if (!open(o->output)) return kExitBadInput;
+    Progress progress("report", o->quiet);
+    progress.phase("predicting the original program");
     auto ideal = comp::ideal_path(original->program, original->toolpath, *machine);
     if (!ideal) {
       report(ideal.error());
       return kExitBadInput;
     }
     auto before = report::predict(original->program, original->toolpath, *machine, *ideal);
-    step("predicting the compensated program");
+    progress.phase("predicting the compensated program");
     auto after = before ? report::predict(compensated->program, compensated->toolpath, *machine, *ideal) : before;
     if (!before || !after) {
       report((before ? after : before).error());
@@ -88,9 +96,9 @@ Runner add_report_command(CLI::App& app) {
                             fmt::format("ndcomp {}", kVersion)};
     const std::vector<report::Plot> plots = report::plots(in);
     std::vector<std::string> svgs;
-    std::vector<std::pair<std::string, std::string>> pngs;  // path, image
+    std::vector<std::string> pngs;
     for (const report::Plot& p : plots) {
-      step(fmt::format("plotting {}", p.id));
+      progress.update(svgs.size(), plots.size(), "plots");
       auto svg = report::render(p, report::Format::kSvg);
       if (!svg) {
         report("ndcomp: " + svg.error());
@@ -103,19 +111,11 @@ Runner add_report_command(CLI::App& app) {
         report("ndcomp: " + png.error());
         return kExitBadInput;
       }
-      pngs.emplace_back((std::filesystem::path(o->png) / (p.id + ".png")).string(), std::move(*png));
+      if (!open((std::filesystem::path(o->png) / (p.id + ".png")).string())) return kExitBadInput;
+      pngs.push_back(std::move(*png));
     }
-    // Every file is written in full before any appears.
-    std::vector<OutputFile> files;
-    auto write = [&](const std::string& path, std::string_view content) -> Expected<bool> {
-      auto file = OutputFile::open(path, {.protected_inputs = {o->original, o->compensated, o->machine, o->compensation}});
-      if (!file) return Error{file.error()};
-      if (auto w = file->write(content); !w) return w;
-      files.push_back(std::move(*file));
-      return true;
-    };
-    Expected<bool> written = write(o->output, report::html(in, plots, svgs));
-    for (std::size_t k = 0; written && k < pngs.size(); ++k) written = write(pngs[k].first, pngs[k].second);
+    Expected<bool> written = files[0].write(report::html(in, plots, svgs));
+    for (std::size_t k = 0; written && k < pngs.size(); ++k) written = files[k + 1].write(pngs[k]);
     for (std::size_t k = 0; written && k < files.size(); ++k) written = files[k].commit();
     if (!written) {
       report(written.error());

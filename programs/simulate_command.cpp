@@ -33,12 +33,12 @@ Runner add_simulate_command(CLI::App& app) {
                   "Write one row every this many seconds, a whole multiple of the interpolation "
                   "period (default: every period)")
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--quiet,-q", o->quiet, "No progress line on a terminal, no summary line");
+  cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no summary line");
   o->read.add_to(*cmd);
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    auto loaded = load_program(o->program, o->read);
+    auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
     const double t_ipo = machine->interpolator.period_s;
     std::size_t every = 1;
@@ -63,12 +63,13 @@ Runner add_simulate_command(CLI::App& app) {
     std::size_t index = 0;
     const auto summary = [&] {
       Progress progress("simulate", o->quiet);  // erased before anything else is printed
+      pred::SimulateOptions options;
+      options.progress = [&](std::size_t done, std::size_t total) { progress.update(done, total, "moves"); };
       return pred::simulate(loaded->program, loaded->toolpath, *machine, [&](const kin::TraceSample& s) {
-        if (index % 1024 == 0 && progress.due()) progress.show(fmt::format("t = {:.3f} s", s.t));
         if (index++ % every != 0) return;
         trace.add(s);
         if (trace.text().size() >= (4u << 20) && written) written = out->write(trace.take());
-      });
+      }, options);
     }();
     if (!summary) {
       report(summary.error());

@@ -75,8 +75,8 @@ struct LineError {
 
 class Parser {
  public:
-  Parser(Program& program, Diagnostics& diagnostics)
-      : p_(program), d_(diagnostics), src_(program.source) {}
+  Parser(Program& program, Diagnostics& diagnostics, const ParseOptions& options)
+      : p_(program), d_(diagnostics), src_(program.source), progress_(options.progress) {}
 
   void run() {
     if (src_.size() > std::numeric_limits<std::uint32_t>::max() - 1) {
@@ -100,6 +100,7 @@ class Parser {
       block.offset = static_cast<std::uint32_t>(pos);
       block.length = static_cast<std::uint32_t>(end - pos);
       block.line = ++line;
+      if (progress_ && line % 65536 == 0) progress_(pos, src_.size());
       block.first_word = static_cast<std::uint32_t>(p_.words.size());
       if (trailer) {
         block.flags = kTrailer;
@@ -587,6 +588,7 @@ class Parser {
   Program& p_;
   Diagnostics& d_;
   std::string_view src_;
+  const std::function<void(std::size_t, std::size_t)>& progress_;
   std::uint32_t pos_ = 0;
   std::uint32_t end_ = 0;
   bool last_point_ = false;  // the last number parsed had a decimal point
@@ -606,7 +608,7 @@ ParseResult parse(std::string file, std::string source, const ParseOptions& opti
   result.program.file = std::move(file);
   result.program.source = std::move(source);
   Diagnostics diagnostics(result.program.file, options.max_errors);
-  Parser(result.program, diagnostics).run();
+  Parser(result.program, diagnostics, options).run();
   result.diagnostics = diagnostics.items();
   return result;
 }

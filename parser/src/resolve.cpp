@@ -237,6 +237,7 @@ class Resolver {
         }
         return;
       }
+      if (o_.progress && tp_.executed_blocks % 65536 == 0) o_.progress(pc, n);
       if (++tp_.executed_blocks > o_.max_executed_blocks) {
         d_.error({b.line, 1}, fmt::format("more than {} blocks executed: endless subprogram "
                                           "loop?", o_.max_executed_blocks));

@@ -65,6 +65,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
       rapid = plan->path.segments[c.segment].rapid;
     }
     step(c.q, line, rapid, c.index);
+    if (options.progress && c.index % 4096 == 0) options.progress(c.segment, plan->path.segments.size());
   }
   // The drives still lag the last command: hold it until they settle.
   const JointVector last = s.command;

@@ -502,7 +502,7 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
     n += row.compare(b + 1, 2, "0,") == 0 ? 1 : 0;
   }
   std::string shown = on_terminal(args);
-  EXPECT_NE(shown.find(fmt::format("\restimate: 0 of {} samples\033[K", n)), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\restimate: [{:24}]   0 % 0 of {} samples\033[K", "", n)), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("\r\033[K{}: {} samples against", path("t.csv"), n)), std::string::npos) << shown;
   shown = on_terminal(args + " --quiet");
   EXPECT_EQ(shown.find("estimate: "), std::string::npos) << shown;
@@ -514,7 +514,9 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   // Compensate: a line per prediction, erased before the table; --quiet: neither.
   const std::string compensate = fmt::format("compensate examples/s-path.nc --iterations 2 -o '{}'", path("c.nc"));
   shown = on_terminal(compensate);
-  EXPECT_NE(shown.find("\rcompensate: prediction 1 of at most 3\033[K"), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\rcompensate: [{:24}]   0 % 0 of 3 predictions\033[K", "")), std::string::npos) << shown;
+  EXPECT_NE(shown.find(" of 3 predictions, "), std::string::npos) << shown;  // with the rate and the time left
+  EXPECT_NE(shown.find(" left\033[K"), std::string::npos) << shown;
   EXPECT_NE(shown.find("\r\033[Kexamples/s-path.nc: "), std::string::npos) << shown;
   shown = on_terminal(compensate + " --quiet");
   EXPECT_EQ(shown.find("compensate: "), std::string::npos) << shown;
@@ -522,8 +524,15 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   // Identify: a line as its axes finish; --quiet: none.
   const std::string identify = fmt::format("identify '{}' -o '{}' --starts 1 --fit position_gain", path("t.csv"), path("i.toml"));
   shown = on_terminal(identify);
-  EXPECT_NE(shown.find("\ridentify: 0 of 5 axes fitted\033[K"), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\ridentify: [{:24}]   0 % 0 of 5 axes fitted\033[K", "")), std::string::npos) << shown;
   EXPECT_EQ(on_terminal(identify + " --quiet").find("identify: "), std::string::npos);
+  // Report: its steps, then a bar over its plots; --quiet: none.
+  const std::string report = fmt::format("report --original examples/s-path.nc --compensated '{}' -o '{}'",
+                                         path("c.nc"), path("r.html"));
+  shown = on_terminal(report);
+  EXPECT_NE(shown.find("\rreport: predicting the original program\033[K"), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\rreport: [{:24}]   0 % 0 of 4 plots\033[K", "")), std::string::npos) << shown;
+  EXPECT_EQ(on_terminal(report + " --quiet").find("report: "), std::string::npos);
   // Not a terminal (the other tests): no progress line, the summary alone.
   const RunResult r = ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("v.csv")));
   EXPECT_EQ(r.err.find("simulate: "), std::string::npos) << r.err;
@@ -550,6 +559,48 @@ TEST_F(Cli, JsonOnStandardOutputIsTheSummary) {
     EXPECT_NE(bad.err.find("--json"), std::string::npos) << bad.err;
     EXPECT_TRUE(bad.out.empty()) << bad.out;
   }
+}
+
+TEST_F(Cli, ReportWritesOnePageOrNothing) {
+  // A short five-axis program against itself: a page with every plot but the convergence (no
+  // summary given).
+  write("p.nc", "G90 G21 G94\nG0 X0 Y0 Z0 A0 B0\nG1 X20 Y5 A5 F2000\nG1 X40 Y0 B5\nG1 X60 Y10 A0\nM30\n");
+  const std::string args = fmt::format("report --original '{0}' --compensated '{0}'", path("p.nc"));
+  RunResult r = ndcomp(fmt::format("{} -o '{}'", args, path("r.html")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const std::string page = test::slurp(path("r.html"));
+  for (const char* id : {"plot-errors", "plot-chromatogram", "plot-following", "plot-corrections", "no-convergence"}) {
+    EXPECT_NE(page.find(fmt::format("id=\"{}\"", id)), std::string::npos) << id;
+  }
+  EXPECT_NE(page.find("no block changed"), std::string::npos);  // the corrections plot says so
+  // A summary that is not JSON, or not compensate's: file:line:column, exit 1, no page.
+  write("bad.json", "{\n  \"best\": 1,\n  \"iterations\": [1, 2\n}\n");
+  write("other.json", "{\"nd_mm\": {}}\n");
+  r = ndcomp(fmt::format("{} --compensation '{}' -o '{}'", args, path("bad.json"), path("b.html")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(path("bad.json") + ":4:1: error: not JSON"), std::string::npos) << r.err;
+  r = ndcomp(fmt::format("{} --compensation '{}' -o '{}'", args, path("other.json"), path("b.html")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("not the summary of ndcomp compensate"), std::string::npos) << r.err;
+  // gnuplot missing: the reason and the remedy, no page.
+  const std::string without = fmt::format("cd '{}' && NDCOMP_GNUPLOT=/nonexistent/gnuplot '{}' {} -o '{}' 2>'{}'",
+                                          NDCOMP_SOURCE_DIR, NDCOMP_EXE, args, path("b.html"), path("err.txt"));
+  EXPECT_EQ(WEXITSTATUS(std::system(without.c_str())), 1);
+  EXPECT_NE(test::slurp(path("err.txt")).find("cannot start gnuplot ('/nonexistent/gnuplot')"), std::string::npos);
+  EXPECT_FALSE(fs::exists(path("b.html")));
+  // Never over an input; a full disk is an error; --png wants an existing directory (usage).
+  r = ndcomp(fmt::format("{} -o '{}'", args, path("p.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("would overwrite the input"), std::string::npos) << r.err;
+  EXPECT_EQ(test::slurp(path("p.nc")).substr(0, 12), "G90 G21 G94\n");
+  r = ndcomp(args + " -o /dev/full");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("/dev/full: error: cannot write output: No space left on device"), std::string::npos) << r.err;
+  r = ndcomp(fmt::format("{} -o '{}' --png '{}'", args, path("b.html"), path("no-such-dir")));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--png: Directory does not exist"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("b.html")));
 }
 
 TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {

@@ -7,6 +7,7 @@
 /// program of millions of blocks costs a few times its file size, not one heap block per word.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -143,6 +144,8 @@ struct Program {
 /// Options of the parser.
 struct ParseOptions {
   std::size_t max_errors = 20;
+  /// Called every 65536 lines with the bytes parsed so far and the source's size.
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 struct ParseResult {

@@ -2,6 +2,7 @@
 /// The resolver runs a parsed Program as the controller would (modal state, parameters,
 /// subprograms) and produces its Toolpath.
 
+#include <functional>
 #include <vector>
 
 #include "ndcomp/core/diagnostic.hpp"
@@ -27,6 +28,8 @@ struct ResolveOptions {
   /// Bound on executed blocks, against M98 loops that never end.
   std::size_t max_executed_blocks = 200'000'000;
   std::size_t max_errors = 20;
+  /// Called every 65536 executed blocks with the block index reached and the program's blocks.
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 struct ResolveResult {
