@@ -603,6 +603,44 @@ TEST_F(Cli, ReportWritesOnePageOrNothing) {
   EXPECT_FALSE(fs::exists(path("b.html")));
 }
 
+/// The shape of a JSON value: objects keep their keys (in order) with their values' shapes,
+/// arrays the shape of their first element, anything else its type's name.
+nlohmann::ordered_json shape_of(const nlohmann::ordered_json& j) {
+  if (j.is_object()) {
+    nlohmann::ordered_json out = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : j.items()) out[key] = shape_of(value);
+    return out;
+  }
+  if (j.is_array()) return j.empty() ? nlohmann::ordered_json::array() : nlohmann::ordered_json::array({shape_of(j[0])});
+  return j.is_number() ? "number" : j.type_name();
+}
+
+TEST_F(Cli, JsonSchemasMatchTheirGoldenShapes) {
+  // The README's JSON schemas, pinned: a key renamed, moved or retyped fails here. Golden files
+  // in tests/data/json/; NDCOMP_UPDATE_GOLDEN=1 rewrites them (then review the diff).
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("t.csv"))).code, 0);
+  ASSERT_EQ(ndcomp(fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}'", path("c.nc"))).code, 0);
+  const std::vector<std::pair<std::string, std::string>> commands{
+      {"check", "check examples/s-path.nc --json"},
+      {"check-bad", fmt::format("check '{}' --json", path("bad.nc"))},
+      {"diff", fmt::format("diff examples/s-path.nc '{}' --machine ab-table --json", path("c.nc"))},
+      {"estimate", fmt::format("estimate '{}' --program examples/s-path.nc -o '{}' --json", path("t.csv"), path("e.csv"))},
+      {"compensate", fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}' --json", path("c2.nc"))},
+      {"identify", fmt::format("identify '{}' -o '{}' --starts 1 --fit position_gain --json", path("t.csv"), path("i.toml"))}};
+  write("bad.nc", "G1 X1 Y\n");
+  const bool update = std::getenv("NDCOMP_UPDATE_GOLDEN") != nullptr;
+  for (const auto& [name, args] : commands) {
+    const RunResult r = ndcomp(args);
+    ASSERT_EQ(r.code, name == "check-bad" ? 1 : 0) << args << "\n" << r.err;
+    const std::string shape = shape_of(nlohmann::ordered_json::parse(r.out)).dump(2) + "\n";
+    const fs::path golden = test::data_dir() / "json" / (name + ".json");
+    if (update) {
+      ASSERT_TRUE(write_file_atomically(golden.string(), shape));
+    }
+    EXPECT_EQ(shape, test::slurp(golden)) << name << ": the JSON's shape changed; see " << golden;
+  }
+}
+
 TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   const std::string args = fmt::format("compensate examples/s-path.nc --iterations 3 -o '{}' --summary '{}'",
                                        path("c.nc"), path("c.json"));
