@@ -419,7 +419,8 @@ TEST_F(Cli, EstimateWritesErrorsSummaryAndTable) {
 }
 
 TEST_F(Cli, EstimateTakesToolTipColumnsOrAxisColumns) {
-  ASSERT_EQ(ndcomp(fmt::format("simulate examples/butterfly.nc -o '{}'", path("t.csv"))).code, 0);
+  // Every 4th period: a quarter of the samples (the estimate over them is this test's cost).
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/butterfly.nc --period 0.004 -o '{}'", path("t.csv"))).code, 0);
   const std::string trace = test::slurp(path("t.csv"));
   // t and the tool-tip columns alone: the ideal path is the trace's command.
   write("only.csv", columns_of(trace, {"t", "x_cmd", "y_cmd", "z_cmd", "i_cmd", "j_cmd", "k_cmd", "x_act", "y_act",
@@ -526,9 +527,9 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   shown = on_terminal(identify);
   EXPECT_NE(shown.find(fmt::format("\ridentify: [{:24}]   0 % 0 of 5 axes fitted\033[K", "")), std::string::npos) << shown;
   EXPECT_EQ(on_terminal(identify + " --quiet").find("identify: "), std::string::npos);
-  // Report: its steps, then a bar over its plots; --quiet: none.
-  const std::string report = fmt::format("report --original examples/s-path.nc --compensated '{}' -o '{}'",
-                                         path("c.nc"), path("r.html"));
+  // Report (of a short program against itself): its steps, then a bar over its plots; --quiet: none.
+  write("p.nc", "G90 G21 G94\nG0 X0 Y0 Z0 A0 B0\nG1 X20 Y5 A5 F2000\nG1 X40 Y0 B5\nM30\n");
+  const std::string report = fmt::format("report --original '{0}' --compensated '{0}' -o '{1}'", path("p.nc"), path("r.html"));
   shown = on_terminal(report);
   EXPECT_NE(shown.find("\rreport: predicting the original program\033[K"), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("\rreport: [{:24}]   0 % 0 of 4 plots\033[K", "")), std::string::npos) << shown;
@@ -619,13 +620,12 @@ TEST_F(Cli, JsonSchemasMatchTheirGoldenShapes) {
   // The README's JSON schemas, pinned: a key renamed, moved or retyped fails here. Golden files
   // in tests/data/json/; NDCOMP_UPDATE_GOLDEN=1 rewrites them (then review the diff).
   ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("t.csv"))).code, 0);
-  ASSERT_EQ(ndcomp(fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}'", path("c.nc"))).code, 0);
   const std::vector<std::pair<std::string, std::string>> commands{
       {"check", "check examples/s-path.nc --json"},
       {"check-bad", fmt::format("check '{}' --json", path("bad.nc"))},
+      {"compensate", fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}' --json", path("c.nc"))},
       {"diff", fmt::format("diff examples/s-path.nc '{}' --machine ab-table --json", path("c.nc"))},
       {"estimate", fmt::format("estimate '{}' --program examples/s-path.nc -o '{}' --json", path("t.csv"), path("e.csv"))},
-      {"compensate", fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}' --json", path("c2.nc"))},
       {"identify", fmt::format("identify '{}' -o '{}' --starts 1 --fit position_gain --json", path("t.csv"), path("i.toml"))}};
   write("bad.nc", "G1 X1 Y\n");
   const bool update = std::getenv("NDCOMP_UPDATE_GOLDEN") != nullptr;
