@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "ndcomp/core/text.hpp"
 #include "ndcomp/core/units.hpp"
@@ -17,12 +19,21 @@ Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, cons
 
 std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3>& actual, const RigidTransform& m) {
   const Eigen::Matrix3d rot = m.rotation();
-  std::vector<Deviation> out(actual.size());
+  const std::size_t n = actual.size();
+  std::vector<Vec3> q(n);
+  std::vector<Foot> nearest(n);
+  // The nearest points, the costly part, in parallel; the branch, which goes from sample to
+  // sample, after them.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      q[k] = rot.transpose() * (actual[k] - m.t);
+      nearest[k] = ideal.foot(q[k]);
+    }
+  });
+  std::vector<Deviation> out(n);
   Foot branch;
-  for (std::size_t k = 0; k < actual.size(); ++k) {
-    const Vec3 q = rot.transpose() * (actual[k] - m.t);
-    const Foot f = k == 0 ? ideal.foot(q) : ideal.foot_near(q, branch);
-    branch = k == 0 ? f : own_branch(ideal, q, f, branch);
+  for (std::size_t k = 0; k < n; ++k) {
+    branch = k == 0 ? nearest[k] : own_branch(ideal, q[k], nearest[k], branch);
     out[k] = {rot * branch.point + m.t - actual[k], branch};
   }
   return out;
@@ -30,25 +41,33 @@ std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3
 
 namespace {
 
-/// The errors of sample k under transform m, zone xi (all but the classical estimators).
-/// `branch` follows the samples' own branch of the path: where another branch is about as near
-/// (a crossing), the tool axis is compared with the ideal one of the branch the tool is on.
+/// The feet of a sample: the nearest point of C to M^-1 P_a, and of the untransformed C to P_a.
+struct Feet {
+  Foot placed, classic;
+};
+Feet feet_of(const IdealPath& ideal, const Vec3& pa, const RigidTransform& m) {
+  return {ideal.foot(m.rotation().transpose() * (pa - m.t)), ideal.foot(pa)};
+}
+
+/// The errors of sample k under transform m, zone xi (all but the classical estimators), from
+/// its feet. `branch` follows the samples' own branch of the path: where another branch is about
+/// as near (a crossing), the tool axis is compared with the ideal one of the branch the tool is on.
 SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size_t k,
-                         const RigidTransform& m, double xi, Foot& branch) {
+                         const RigidTransform& m, double xi, const Feet& feet, Foot& branch) {
   SampleError r;
   r.m = m;
   r.xi = xi;
   const Eigen::Matrix3d rot = m.rotation();
   const Vec3& pa = s.actual[k];
   const Vec3 q = rot.transpose() * (pa - m.t);  // P_a in the ideal path's frame
-  const Foot f = ideal.foot(q);                 // nearest point of C to M^-1 P_a
+  const Foot& f = feet.placed;
   r.e = rot * f.point + m.t - pa;
   r.nd = r.e.norm();
   branch = k == 0 ? f : own_branch(ideal, q, f, branch);
   if (!s.actual_axis.empty()) {
     r.orientation_rad = angle_between(s.actual_axis[k], rot * ideal.axis(branch.piece, branch.u));
   }
-  const Foot c = ideal.foot(pa);
+  const Foot& c = feet.classic;
   r.classic = c.distance;
   r.classic_e = c.point - pa;
   r.foot = f;
@@ -108,12 +127,19 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
   if (options.final_only) {
     zone.add_all(s.actual);
     const RigidTransform m = zone.transform();
-    for (std::size_t k = 0; k < n; ++k) out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), branch);
+    // The feet, the costly part, in parallel (each sample's on its own); the branch, which goes
+    // from sample to sample, after them.
+    std::vector<Feet> feet(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t k = r.begin(); k < r.end(); ++k) feet[k] = feet_of(ideal, s.actual[k], m);
+    });
+    for (std::size_t k = 0; k < n; ++k) out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), feet[k], branch);
   } else {
     for (std::size_t k = 0; k < n; ++k) {
       if (options.progress && k % 256 == 0) options.progress(k, n);
       zone.add(s.actual[k]);
-      out.samples[k] = errors_under(ideal, s, k, zone.transform(), zone.xi(), branch);
+      const RigidTransform m = zone.transform();
+      out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), feet_of(ideal, s.actual[k], m), branch);
     }
   }
   out.xi = zone.xi();

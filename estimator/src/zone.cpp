@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tbb/parallel_for.h>
 
 namespace ndcomp::est {
 namespace {
@@ -437,33 +438,47 @@ std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const std::array
   const Eigen::Matrix3d dr = o.r - r.r;
   const Vec3 dt = o.t - r.t;
   const double dr_norm = dr.norm(), edge = z + options_.tolerance_mm;
-  std::vector<std::pair<double, std::size_t>> outside;
-  auto check = [&](std::size_t j, double motion) {
+  // The groups, the blocks after them and the samples after those are verified in parallel
+  // (each sample's foot is its own), each unit's findings kept apart and joined in order: the
+  // same result for any number of threads.
+  const std::size_t grouped = groups_.size(), units = grouped + 2;
+  std::vector<std::vector<std::pair<double, std::size_t>>> found(units);
+  std::vector<std::size_t> checked(units, 0);
+  auto check = [&](std::size_t unit, std::size_t j, double motion) {
     Sample& s = samples_[j];
     if (s.reference + motion <= edge) return;
-    ++checked_;
+    ++checked[unit];
     if ((placed(o, ideal_point(s)) - s.p).norm() <= edge) return;
     const double d = evaluate(s, o);
-    if (d > edge) outside.emplace_back(d, j);
+    if (d > edge) found[unit].emplace_back(d, j);
   };
   auto motion_of = [&](const Vec3& center, double radius) { return (dr * (center - c0) + dt).norm() + dr_norm * radius; };
-  auto check_block = [&](std::size_t b) {
+  auto check_block = [&](std::size_t unit, std::size_t b) {
     const Block& k = blocks_[b];
     const double motion = motion_of(k.center, k.radius);
     if (k.reference + motion <= edge) return;
     for (const std::uint8_t i : k.order) {  // largest reference first: stop at the first inside
       const std::size_t j = b * kBlock + i;
       if (samples_[j].reference + motion <= edge) break;
-      check(j, motion);
+      check(unit, j, motion);
     }
   };
+  tbb::parallel_for(std::size_t{0}, units, [&](std::size_t g) {
+    if (g < grouped) {
+      if (groups_[g].reference + motion_of(groups_[g].center, groups_[g].radius) <= edge) return;
+      for (std::size_t b = g * kBlock; b < (g + 1) * kBlock; ++b) check_block(g, b);
+    } else if (g == grouped) {
+      for (std::size_t b = grouped * kBlock; b < blocks_.size(); ++b) check_block(g, b);
+    } else {
+      for (std::size_t j = blocks_.size() * kBlock; j < samples_.size(); ++j) check(g, j, std::numeric_limits<double>::infinity());
+    }
+  });
+  std::vector<std::pair<double, std::size_t>> outside;
   checked_ = 0;
-  for (std::size_t g = 0; g < groups_.size(); ++g) {
-    if (groups_[g].reference + motion_of(groups_[g].center, groups_[g].radius) <= edge) continue;
-    for (std::size_t b = g * kBlock; b < (g + 1) * kBlock; ++b) check_block(b);
+  for (std::size_t g = 0; g < units; ++g) {
+    outside.insert(outside.end(), found[g].begin(), found[g].end());
+    checked_ += checked[g];
   }
-  for (std::size_t b = groups_.size() * kBlock; b < blocks_.size(); ++b) check_block(b);
-  for (std::size_t j = blocks_.size() * kBlock; j < samples_.size(); ++j) check(j, std::numeric_limits<double>::infinity());
   return outside;
 }
 

@@ -132,8 +132,9 @@ TEST_F(Cli, OutputsAreDeterministic) {
 }
 
 TEST_F(Cli, OutputsDoNotDependOnTheThreadCount) {
-  // identify fits its axes in parallel; the others run on one thread today. One worker and
-  // every core: the same files, byte for byte.
+  // identify fits its axes in parallel; the estimator verifies its zone and finds the samples'
+  // nearest points in parallel (estimate --final, compensate, report). One worker and every
+  // core: the same files, byte for byte.
   ASSERT_EQ(ndcomp(fmt::format("simulate examples/five_axis_demo.nc -o '{}' -q", path("log.csv"))).code, 0);
   for (const char* threads : {"1", "0"}) {
     const std::string t(threads);
@@ -142,9 +143,16 @@ TEST_F(Cli, OutputsDoNotDependOnTheThreadCount) {
     r = ndcomp(fmt::format("--threads {} compensate examples/s-path.nc --iterations 1 -q -o '{}' --summary '{}'", t,
                            path("c" + t + ".nc"), path("c" + t + ".json")));
     ASSERT_EQ(r.code, 0) << r.err;
+    r = ndcomp(fmt::format("--threads {} estimate '{}' --program examples/five_axis_demo.nc --final -q -o '{}' --summary '{}'",
+                           t, path("log.csv"), path("e" + t + ".csv"), path("e" + t + ".json")));
+    ASSERT_EQ(r.code, 0) << r.err;
+    // (of the first compensated program both times: the page names it)
+    r = ndcomp(fmt::format("--threads {} report --original examples/s-path.nc --compensated '{}' -q -o '{}'", t,
+                           path("c1.nc"), path("r" + t + ".html")));
+    ASSERT_EQ(r.code, 0) << r.err;
   }
-  for (const char* name : {"id", "c"}) {
-    for (const char* ext : {".toml", ".nc", ".json"}) {
+  for (const char* name : {"id", "c", "e", "r"}) {
+    for (const char* ext : {".toml", ".nc", ".json", ".csv", ".html"}) {
       const std::string a = path(std::string(name) + "1" + ext), b = path(std::string(name) + "0" + ext);
       if (!fs::exists(a)) continue;
       EXPECT_EQ(test::slurp(a), test::slurp(b)) << a;
@@ -376,7 +384,8 @@ std::string columns_of(const std::string& csv, const std::vector<std::string>& k
 }
 
 TEST_F(Cli, EstimateWritesErrorsSummaryAndTable) {
-  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("t.csv"))).code, 0);
+  // Every 4th period: a quarter of the samples, the estimate's cost.
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc --period 0.004 -o '{}'", path("t.csv"))).code, 0);
   const std::string args = fmt::format("estimate '{}' --program examples/s-path.nc -o '{}' --summary '{}'",
                                        path("t.csv"), path("e.csv"), path("s.json"));
   RunResult r = ndcomp(args);
@@ -505,7 +514,7 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   std::string shown = on_terminal(args);
   EXPECT_NE(shown.find(fmt::format("\restimate: [{:24}]   0 % 0 of {} samples\033[K", "", n)), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("\r\033[K{}: {} samples against", path("t.csv"), n)), std::string::npos) << shown;
-  shown = on_terminal(args + " --quiet");
+  shown = on_terminal(args + " --quiet --final");
   EXPECT_EQ(shown.find("estimate: "), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("{} samples against", n)), std::string::npos) << shown;
   shown = on_terminal(fmt::format("simulate examples/s-path.nc --quiet -o '{}'", path("u.csv")));
@@ -513,13 +522,13 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   EXPECT_EQ(shown.find("samples of 1 ms"), std::string::npos) << shown;
   EXPECT_EQ(test::slurp(path("u.csv")), test::slurp(path("t.csv")));
   // Compensate: a line per prediction, erased before the table; --quiet: neither.
-  const std::string compensate = fmt::format("compensate examples/s-path.nc --iterations 2 -o '{}'", path("c.nc"));
-  shown = on_terminal(compensate);
+  const std::string compensate = fmt::format("compensate examples/s-path.nc -o '{}'", path("c.nc"));
+  shown = on_terminal(compensate + " --iterations 2");
   EXPECT_NE(shown.find(fmt::format("\rcompensate: [{:24}]   0 % 0 of 3 predictions\033[K", "")), std::string::npos) << shown;
   EXPECT_NE(shown.find(" of 3 predictions, "), std::string::npos) << shown;  // with the rate and the time left
   EXPECT_NE(shown.find(" left\033[K"), std::string::npos) << shown;
   EXPECT_NE(shown.find("\r\033[Kexamples/s-path.nc: "), std::string::npos) << shown;
-  shown = on_terminal(compensate + " --quiet");
+  shown = on_terminal(compensate + " --quiet --iterations 1");
   EXPECT_EQ(shown.find("compensate: "), std::string::npos) << shown;
   EXPECT_EQ(shown.find("ND MAX"), std::string::npos) << shown;
   // Identify: a line as its axes finish; --quiet: none.
@@ -537,20 +546,20 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   // Not a terminal (the other tests): no progress line, the summary alone.
   const RunResult r = ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("v.csv")));
   EXPECT_EQ(r.err.find("simulate: "), std::string::npos) << r.err;
-  EXPECT_EQ(ndcomp(compensate).err.find("compensate: "), std::string::npos);
+  EXPECT_EQ(ndcomp(compensate + " --iterations 1").err.find("compensate: "), std::string::npos);
 }
 
 TEST_F(Cli, JsonOnStandardOutputIsTheSummary) {
   // estimate and compensate --json: the summary JSON (as --summary writes it) in place of the
   // table; with -o -, which takes standard output, a usage error.
-  ASSERT_EQ(ndcomp(fmt::format("simulate {} -o '{}'", kExample, path("t.csv"))).code, 0);
-  RunResult e = ndcomp(fmt::format("estimate '{}' --program {} -o '{}' --summary '{}' --json", path("t.csv"), kExample,
-                                   path("e.csv"), path("e.json")));
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc --period 0.004 -o '{}'", path("t.csv"))).code, 0);
+  RunResult e = ndcomp(fmt::format("estimate '{}' --program examples/s-path.nc -o '{}' --summary '{}' --json",
+                                   path("t.csv"), path("e.csv"), path("e.json")));
   ASSERT_EQ(e.code, 0) << e.err;
   EXPECT_EQ(e.out, test::slurp(path("e.json")));
   EXPECT_TRUE(nlohmann::json::parse(e.out).contains("nd_mm"));
-  RunResult c = ndcomp(fmt::format("compensate {} --iterations 1 -o '{}' --summary '{}' --json", kExample, path("c.nc"),
-                                   path("c.json")));
+  RunResult c = ndcomp(fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}' --summary '{}' --json",
+                                   path("c.nc"), path("c.json")));
   ASSERT_EQ(c.code, 0) << c.err;
   EXPECT_EQ(c.out, test::slurp(path("c.json")));
   EXPECT_EQ(nlohmann::json::parse(c.out)["iterations"].size(), 2u);
