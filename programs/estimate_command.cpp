@@ -20,50 +20,6 @@
 #include "ndcomp/predictor/path.hpp"
 
 namespace ndcomp::cli {
-namespace {
-
-struct Poses {
-  std::vector<est::Vec3> tips, axes;
-};
-
-/// The tool poses of one side (`_cmd` or `_act`) of a trace: its tool-tip columns, or else its
-/// axis columns through the machine's forward kinematics.
-Expected<Poses> trace_poses(const kin::Trace& trace, const kin::Machine& m, bool command) {
-  const auto& tip = command ? trace.tip_command : trace.tip_actual;
-  const auto& axes = command ? trace.command : trace.actual;
-  const char* suffix = command ? "cmd" : "act";
-  Poses p;
-  p.tips.reserve(trace.size());
-  p.axes.reserve(trace.size());
-  if (!tip[0].empty()) {
-    for (std::size_t r = 0; r < trace.size(); ++r) {
-      p.tips.emplace_back(tip[0][r], tip[1][r], tip[2][r]);
-      p.axes.push_back(est::Vec3(tip[3][r], tip[4][r], tip[5][r]).normalized());
-    }
-    return p;
-  }
-  std::string missing;
-  for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (m.has_axis[k] && axes[k].empty()) missing += fmt::format(" {}_{}", kin::kAxisLetters[k], suffix);
-  }
-  if (!missing.empty()) {
-    return Error{fmt::format("{0}:1:1: error: no tool-tip columns x_{1} .. k_{1}, and the axis columns "
-                             "of machine {2} are incomplete: missing{3}", trace.file, suffix, m.name,
-                             missing)};
-  }
-  for (std::size_t r = 0; r < trace.size(); ++r) {
-    kin::JointVector q = kin::JointVector::Zero();
-    for (int k = 0; k < kin::kAxisCount; ++k) {
-      if (m.has_axis[k]) q[k] = axes[k][r];
-    }
-    const kin::ToolPose pose = kin::forward(m, q);
-    p.tips.push_back(pose.tip);
-    p.axes.push_back(pose.axis);
-  }
-  return p;
-}
-
-}  // namespace
 
 Runner add_estimate_command(CLI::App& app) {
   struct Options {
@@ -117,12 +73,12 @@ Runner add_estimate_command(CLI::App& app) {
       report(trace.error());
       return kExitBadInput;
     }
-    const auto actual = trace_poses(*trace, *machine, false);
+    const auto actual = kin::trace_poses(*trace, *machine, false);
     if (!actual) {
       report(actual.error());
       return kExitBadInput;
     }
-    const auto command = trace_poses(*trace, *machine, true);
+    const auto command = kin::trace_poses(*trace, *machine, true);
     if (!command) {
       report(command.error());
       return kExitBadInput;
@@ -135,7 +91,7 @@ Runner add_estimate_command(CLI::App& app) {
     }
     // The ideal path: the original program's feed moves (the samples of its rapids are left
     // out), or the trace's command.
-    Poses ideal;
+    kin::TracePoses ideal;
     std::vector<std::size_t> breaks;
     std::vector<std::size_t> rows(trace->size());  // the trace rows evaluated
     std::iota(rows.begin(), rows.end(), std::size_t{0});
@@ -156,15 +112,7 @@ Runner add_estimate_command(CLI::App& app) {
         report(fmt::format("{}: error: the program has no feed moves: no path to measure against", o->program));
         return kExitBadInput;
       }
-      // The trace's own `rapid` column where it has one (its lines may be those of a corrected
-      // program), else the program's rapid lines.
-      if (!trace->rapid.empty()) {
-        std::erase_if(rows, [&](std::size_t r) { return trace->rapid[r] != 0; });
-      } else if (!trace->block.empty()) {
-        std::erase_if(rows, [&](std::size_t r) {
-          return std::binary_search(rapid_lines.begin(), rapid_lines.end(), trace->block[r]);
-        });
-      }
+      rows = kin::feed_rows(*trace, rapid_lines);
       if (rows.size() < 2) {
         report(fmt::format("{}: error: {} samples outside the rapid moves of {}, at least 2 needed",
                            o->trace, rows.size(), o->program));

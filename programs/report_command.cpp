@@ -16,7 +16,7 @@ namespace ndcomp::cli {
 
 Runner add_report_command(CLI::App& app) {
   struct Options {
-    std::string original, compensated, compensation;
+    std::string original, compensated, compensation, original_trace, compensated_trace;
     std::string machine = kin::kDefaultMachine;
     std::string output, png;
     bool quiet = false;
@@ -31,6 +31,10 @@ Runner add_report_command(CLI::App& app) {
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name")->capture_default_str();
   cmd->add_option("--compensation", o->compensation,
                   "The summary JSON compensate wrote (--summary): adds the convergence plot");
+  cmd->add_option("--original-trace", o->original_trace,
+                  "A measured trace (or log) of the original program on the machine, in place of its prediction");
+  cmd->add_option("--compensated-trace", o->compensated_trace,
+                  "A measured trace (or log) of the compensated program, in place of its prediction");
   cmd->add_option("-o,--output", o->output, "The HTML page ('-' for standard output)")->required();
   cmd->add_option("--png", o->png, "Also write each plot as DIR/<plot>.png")->check(CLI::ExistingDirectory);
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
@@ -67,7 +71,8 @@ Runner add_report_command(CLI::App& app) {
     }
     // The page is opened first, so that a refused output is told before the work; every file is
     // committed only once all are written in full.
-    const WriteOptions protect{.protected_inputs = {o->original, o->compensated, o->machine, o->compensation}};
+    const WriteOptions protect{.protected_inputs = {o->original, o->compensated, o->machine, o->compensation,
+                                                    o->original_trace, o->compensated_trace}};
     std::vector<OutputFile> files;
     auto open = [&](const std::string& path) {
       auto file = OutputFile::open(path, protect);
@@ -77,15 +82,24 @@ Runner add_report_command(CLI::App& app) {
     };
     if (!open(o->output)) return kExitBadInput;
     Progress progress("report", o->quiet);
-    progress.phase("predicting the original program");
+    progress.phase("measuring the original program");
     auto ideal = comp::ideal_path(original->program, original->toolpath, *machine);
     if (!ideal) {
       report(ideal.error());
       return kExitBadInput;
     }
-    auto before = report::predict(original->program, original->toolpath, *machine, *ideal);
-    progress.phase("predicting the compensated program");
-    auto after = before ? report::predict(compensated->program, compensated->toolpath, *machine, *ideal) : before;
+    // Each run from its measured trace where one is given, else predicted.
+    auto run = [&](const LoadedProgram& p, const std::string& trace_file) -> Expected<report::Run> {
+      if (trace_file.empty()) return report::predict(p.program, p.toolpath, *machine, *ideal);
+      const auto text = read_file(trace_file);
+      if (!text) return Error{text.error()};
+      const auto trace = kin::read_trace(trace_file, *text, {});
+      if (!trace) return Error{trace.error()};
+      return report::from_trace(*trace, *machine, p.program, p.toolpath, *ideal);
+    };
+    auto before = run(*original, o->original_trace);
+    progress.phase("measuring the compensated program");
+    auto after = before ? run(*compensated, o->compensated_trace) : before;
     if (!before || !after) {
       report((before ? after : before).error());
       return kExitBadInput;

@@ -223,14 +223,20 @@ Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpa
 
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                               const est::IdealPath& ideal, const std::function<void(const kin::TraceSample&)>& each) {
-  Measurement out;
+  est::ToolSamples samples;
   const auto summary = pred::simulate(program, tp, m, [&](const kin::TraceSample& s) {
     if (s.rapid) return;
-    out.samples.add(s);
+    samples.add(s);
     if (each) each(s);
   });
   if (!summary) return Error{summary.error()};
-  out.duration_s = summary->duration_s;
+  return measure_samples(ideal, std::move(samples), summary->duration_s);
+}
+
+Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s) {
+  Measurement out;
+  out.samples = std::move(samples);
+  out.duration_s = duration_s;
   est::EstimateOptions eo;
   eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
   out.estimate = est::estimate(ideal, out.samples, eo);

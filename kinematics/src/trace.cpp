@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "ndcomp/core/csv.hpp"
@@ -170,6 +171,51 @@ Expected<Trace> read_trace(const std::string& file, std::string_view text,
     }
   }
   return trace;
+}
+
+std::vector<std::size_t> feed_rows(const Trace& trace, const std::vector<std::uint32_t>& rapid_lines) {
+  std::vector<std::size_t> rows;
+  for (std::size_t r = 0; r < trace.size(); ++r) {
+    const bool rapid = !trace.rapid.empty() ? trace.rapid[r] != 0
+                       : !trace.block.empty() && std::binary_search(rapid_lines.begin(), rapid_lines.end(), trace.block[r]);
+    if (!rapid) rows.push_back(r);
+  }
+  return rows;
+}
+
+Expected<TracePoses> trace_poses(const kin::Trace& trace, const kin::Machine& m, bool command) {
+  const auto& tip = command ? trace.tip_command : trace.tip_actual;
+  const auto& axes = command ? trace.command : trace.actual;
+  const char* suffix = command ? "cmd" : "act";
+  TracePoses p;
+  p.tips.reserve(trace.size());
+  p.axes.reserve(trace.size());
+  if (!tip[0].empty()) {
+    for (std::size_t r = 0; r < trace.size(); ++r) {
+      p.tips.emplace_back(tip[0][r], tip[1][r], tip[2][r]);
+      p.axes.push_back(Eigen::Vector3d(tip[3][r], tip[4][r], tip[5][r]).normalized());
+    }
+    return p;
+  }
+  std::string missing;
+  for (int k = 0; k < kin::kAxisCount; ++k) {
+    if (m.has_axis[k] && axes[static_cast<std::size_t>(k)].empty()) missing += fmt::format(" {}_{}", kin::kAxisLetters[k], suffix);
+  }
+  if (!missing.empty()) {
+    return Error{fmt::format("{0}:1:1: error: no tool-tip columns x_{1} .. k_{1}, and the axis columns "
+                             "of machine {2} are incomplete: missing{3}", trace.file, suffix, m.name,
+                             missing)};
+  }
+  for (std::size_t r = 0; r < trace.size(); ++r) {
+    kin::JointVector q = kin::JointVector::Zero();
+    for (int k = 0; k < kin::kAxisCount; ++k) {
+      if (m.has_axis[k]) q[k] = axes[k][r];
+    }
+    const kin::ToolPose pose = kin::forward(m, q);
+    p.tips.push_back(pose.tip);
+    p.axes.push_back(pose.axis);
+  }
+  return p;
 }
 
 }  // namespace ndcomp::kin

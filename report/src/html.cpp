@@ -154,10 +154,10 @@ std::string html(const Inputs& in, const std::vector<Plot>& plots, const std::ve
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>ndcomp report: {}</title>\n"
       "<style>{}</style>\n</head>\n<body>\n<h1>ndcomp report: {} &rarr; {}</h1>\n",
       escaped(in.original.file), kStyle, escaped(in.original.file), escaped(in.compensated.file));
-  page += fmt::format("<p class=\"meta\">Machine <b>{}</b>. Both programs predicted on it (interpolator and servo "
-                      "drives) and measured against the ideal path of the original program, under one placement "
-                      "of that path (the form of the whole contour).",
-                      escaped(in.machine.name));
+  page += fmt::format("<p class=\"meta\">Machine <b>{}</b>. Original: {}; compensated: {} (a prediction runs the "
+                      "interpolator and the servo drives). Both measured against the ideal path of the original "
+                      "program, under one placement of that path (the form of the whole contour).",
+                      escaped(in.machine.name), escaped(in.before.source), escaped(in.after.source));
   if (const std::string s = compensation_settings(in.compensated); !s.empty()) {
     page += fmt::format(" Compensated by: <code>{}</code>.", escaped(s));
   }

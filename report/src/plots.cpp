@@ -159,6 +159,12 @@ Plot following_error(const Inputs& in) {
     for (const bool want_rotary : {false, true}) {
       if (want_rotary && !rotary) continue;
       std::string plot;
+      if (r.following.empty()) {  // a measured trace without the axis columns
+        p.script += fmt::format("set title '{}: {} axes'\nset label 1 'no axis columns in the trace' at graph 0.5, 0.5 "
+                                "center\nplot [0:1][-1:1] NaN notitle\nunset label 1\n",
+                                label, want_rotary ? "rotary" : "linear");
+        continue;
+      }
       for (int a = 0; a < kin::kAxisCount; ++a) {
         if (!m.has_axis[a] || kin::is_rotary(a) != want_rotary) continue;
         const std::string block = fmt::format("f_{}{}", name, kin::kAxisLetters[a]);

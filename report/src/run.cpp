@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <deque>
 
+#include <fmt/format.h>
+
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/report/report.hpp"
 
@@ -18,6 +20,48 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
   });
   if (!measured) return Error{measured.error()};
   r.measured = std::move(*measured);
+  r.source = "predicted on " + m.name;
+  return r;
+}
+
+Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const nc::Program& program,
+                         const nc::Toolpath& tp, const est::IdealPath& ideal) {
+  auto actual = kin::trace_poses(trace, m, false);
+  if (!actual) return Error{actual.error()};
+  auto command = kin::trace_poses(trace, m, true);
+  if (!command) return Error{command.error()};
+  std::vector<std::uint32_t> rapid_lines;
+  for (const nc::Move& mv : tp.moves) {
+    if (mv.kind == nc::MoveKind::kRapid) rapid_lines.push_back(program.blocks[mv.block].line);
+  }
+  std::sort(rapid_lines.begin(), rapid_lines.end());
+  bool axes = true;  // every axis of the machine in both sides' columns
+  for (int k = 0; k < kin::kAxisCount; ++k) {
+    const auto a = static_cast<std::size_t>(k);
+    axes = axes && (!m.has_axis[k] || (!trace.command[a].empty() && !trace.actual[a].empty()));
+  }
+  Run r;
+  est::ToolSamples samples;
+  for (const std::size_t row : kin::feed_rows(trace, rapid_lines)) {
+    samples.command.push_back(command->tips[row]);
+    samples.actual.push_back(actual->tips[row]);
+    samples.actual_axis.push_back(actual->axes[row]);
+    r.t.push_back(trace.t[row]);
+    r.line.push_back(trace.block.empty() ? 0 : trace.block[row]);
+    if (!axes) continue;
+    kin::JointVector f = kin::JointVector::Zero();
+    for (int k = 0; k < kin::kAxisCount; ++k) {
+      const auto a = static_cast<std::size_t>(k);
+      if (m.has_axis[k]) f[k] = trace.command[a][row] - trace.actual[a][row];
+    }
+    r.following.push_back(f);
+  }
+  if (samples.actual.size() < 2) {
+    return Error{fmt::format("{}: error: {} samples outside the rapid moves of {}, at least 2 needed", trace.file,
+                             samples.actual.size(), program.file)};
+  }
+  r.measured = comp::measure_samples(ideal, std::move(samples), trace.t.back() - trace.t.front());
+  r.source = "measured: " + trace.file;
   return r;
 }
 

@@ -540,7 +540,7 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   write("p.nc", "G90 G21 G94\nG0 X0 Y0 Z0 A0 B0\nG1 X20 Y5 A5 F2000\nG1 X40 Y0 B5\nM30\n");
   const std::string report = fmt::format("report --original '{0}' --compensated '{0}' -o '{1}'", path("p.nc"), path("r.html"));
   shown = on_terminal(report);
-  EXPECT_NE(shown.find("\rreport: predicting the original program\033[K"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("\rreport: measuring the original program\033[K"), std::string::npos) << shown;
   EXPECT_NE(shown.find(fmt::format("\rreport: [{:24}]   0 % 0 of 4 plots\033[K", "")), std::string::npos) << shown;
   EXPECT_EQ(on_terminal(report + " --quiet").find("report: "), std::string::npos);
   // Not a terminal (the other tests): no progress line, the summary alone.
@@ -648,6 +648,46 @@ TEST_F(Cli, JsonSchemasMatchTheirGoldenShapes) {
     }
     EXPECT_EQ(shape, test::slurp(golden)) << name << ": the JSON's shape changed; see " << golden;
   }
+}
+
+TEST_F(Cli, ReportFromMeasuredTraces) {
+  // A trace in place of a prediction: here the prediction's own trace, so the page's figures are
+  // the predicted page's (the trace rounds the tool tips to 1 nm).
+  write("p.nc", "G90 G21 G94\nG0 X0 Y0 Z0 A0 B0\nG1 X20 Y5 A5 F2000\nG1 X40 Y0 B5\nG1 X60 Y10 A0\nM30\n");
+  ASSERT_EQ(ndcomp(fmt::format("simulate '{}' -o '{}'", path("p.nc"), path("t.csv"))).code, 0);
+  const std::string args = fmt::format("report --original '{0}' --compensated '{0}'", path("p.nc"));
+  ASSERT_EQ(ndcomp(fmt::format("{} -o '{}'", args, path("predicted.html"))).code, 0);
+  RunResult r = ndcomp(fmt::format("{} --original-trace '{}' --compensated-trace '{}' -o '{}'", args, path("t.csv"),
+                                   path("t.csv"), path("measured.html")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string predicted = test::slurp(path("predicted.html")), measured = test::slurp(path("measured.html"));
+  EXPECT_NE(measured.find(fmt::format("Original: measured: {0}; compensated: measured: {0}", path("t.csv"))),
+            std::string::npos);
+  EXPECT_NE(predicted.find("Original: predicted on ab-table"), std::string::npos);
+  auto figure = [](const std::string& page, const std::string& row) {
+    const std::size_t at = page.find("<th>" + row + "</th><td>");
+    EXPECT_NE(at, std::string::npos) << row;
+    return std::stod(page.substr(at + row.size() + 13));
+  };
+  for (const char* row : {"ND error MAX", "ND error RMS", "classical error MAX", "orientation error MAX"}) {
+    EXPECT_NEAR(figure(measured, row), figure(predicted, row), 0.011) << row;
+    EXPECT_GT(figure(measured, row), 0.0) << row;
+  }
+  // The tool-tip columns alone: the errors still, the following errors not.
+  write("tips.csv", columns_of(test::slurp(path("t.csv")), {"t", "block", "rapid", "x_cmd", "y_cmd", "z_cmd", "i_cmd",
+                                                            "j_cmd", "k_cmd", "x_act", "y_act", "z_act", "i_act",
+                                                            "j_act", "k_act"}));
+  r = ndcomp(fmt::format("{} --compensated-trace '{}' -o '{}'", args, path("tips.csv"), path("tips.html")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string tips = test::slurp(path("tips.html"));
+  EXPECT_NE(tips.find("no axis columns in the trace"), std::string::npos);
+  EXPECT_NEAR(figure(tips, "ND error MAX"), figure(predicted, "ND error MAX"), 0.011);
+  // A trace with neither: file:line:column, exit 1, no page.
+  write("bad.csv", columns_of(test::slurp(path("t.csv")), {"t", "block", "X_cmd", "X_act"}));
+  r = ndcomp(fmt::format("{} --original-trace '{}' -o '{}'", args, path("bad.csv"), path("bad.html")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(path("bad.csv") + ":1:1: error: no tool-tip columns"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("bad.html")));
 }
 
 TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {

@@ -88,6 +88,8 @@ struct Measurement {
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                               const est::IdealPath& ideal,
                               const std::function<void(const kin::TraceSample&)>& each = {});
+/// The same measurement of samples from elsewhere (a measured trace); `duration_s` is reported.
+Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s);
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach, and
 /// for programs the emitter cannot yet write corrected values for (G20, G91).

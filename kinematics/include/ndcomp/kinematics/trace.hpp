@@ -66,4 +66,17 @@ struct TraceRequirements {
 Expected<Trace> read_trace(const std::string& file, std::string_view text,
                            const TraceRequirements& needs);
 
+/// The rows of a trace outside the rapid moves: by its `rapid` column where it has one (its lines
+/// may be those of another, corrected, program), else by the source lines of the program's rapid
+/// moves (`rapid_lines`, ascending), else every row.
+std::vector<std::size_t> feed_rows(const Trace& trace, const std::vector<std::uint32_t>& rapid_lines);
+
+/// The tool poses of one side of a trace, workpiece frame: tool tips [mm] and unit tool axes.
+struct TracePoses {
+  std::vector<Eigen::Vector3d> tips, axes;
+};
+/// The `_cmd` (command) or `_act` side's poses: its tool-tip columns, or else its axis columns
+/// through the machine's forward kinematics. Fails (file:1:1) where neither is complete.
+Expected<TracePoses> trace_poses(const Trace& trace, const Machine& m, bool command);
+
 }  // namespace ndcomp::kin

@@ -14,6 +14,7 @@
 #include "ndcomp/core/expected.hpp"
 #include "ndcomp/emitter/diff.hpp"
 #include "ndcomp/kinematics/machine.hpp"
+#include "ndcomp/kinematics/trace.hpp"
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/toolpath.hpp"
 
@@ -24,12 +25,20 @@ struct Run {
   comp::Measurement measured;
   std::vector<double> t;                    ///< [s]
   std::vector<std::uint32_t> line;          ///< source line of the block commanding it
-  std::vector<kin::JointVector> following;  ///< command - actual [mm | rad]
+  std::vector<kin::JointVector> following;  ///< command - actual [mm | rad]; empty: not known
+  std::string source;  ///< "predicted on <machine>" or "measured: <trace file>"
 };
 
 /// Predicts `tp` on `m` and measures it against `ideal` (the original program's).
 Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                       const est::IdealPath& ideal);
+
+/// A measured trace (or log) of `program` as a run: its feed moves' samples, measured against
+/// `ideal` as `predict` measures. The rapids are left out by the trace's `rapid` column, else by
+/// the program's rapid lines; the tool poses are the trace's tool-tip columns or its axis
+/// columns through the machine; the following errors need the axis columns (else empty).
+Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const nc::Program& program,
+                         const nc::Toolpath& tp, const est::IdealPath& ideal);
 
 /// Tool pose at a move's end, for `emit::diff`: machine axes = work coordinates + the frame's
 /// origin; under RTCP (G43.4) the programmed X Y Z is the tool tip itself. Keeps a reference to
