@@ -2,7 +2,7 @@
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <iostream>
+#include <algorithm>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -55,13 +55,11 @@ Runner add_report_command(CLI::App& app) {
       try {
         compensation = nlohmann::json::parse(*text);
       } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann's byte offset, as line:column of the file
-        const std::size_t at = std::min(e.byte, text->size());
-        const std::size_t line_start = text->rfind('\n', at == 0 ? 0 : at - 1);
-        const auto line = std::count(text->begin(), text->begin() + static_cast<std::ptrdiff_t>(at), '\n') + 1;
-        report(fmt::format("{}:{}:{}: error: not JSON: {}", o->compensation, line,
-                           at - (line_start == std::string::npos ? 0 : line_start + 1) + (line_start == std::string::npos ? 1 : 0),
-                           e.what()));
+        // nlohmann counts the bytes read, the offending one last: its line and column.
+        const std::string_view before = std::string_view(*text).substr(0, e.byte > 0 ? e.byte - 1 : 0);
+        const auto line = std::count(before.begin(), before.end(), '\n') + 1;
+        const std::size_t column = before.size() - (before.rfind('\n') + 1) + 1;  // npos + 1 is 0
+        report(fmt::format("{}:{}:{}: error: not JSON: {}", o->compensation, line, column, e.what()));
         return kExitBadInput;
       }
       if (!compensation.is_object() || !compensation.contains("iterations") || !compensation["iterations"].is_array()) {
