@@ -1,8 +1,8 @@
 // `ndcomp report`: the HTML page comparing an original program with its compensated one.
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <algorithm>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -95,11 +95,15 @@ Runner add_report_command(CLI::App& app) {
       if (!trace) return Error{trace.error()};
       return report::from_trace(*trace, *machine, p.program, p.toolpath, *ideal);
     };
-    auto before = run(*original, o->original_trace);
+    const auto before = run(*original, o->original_trace);
+    if (!before) {
+      report(before.error());
+      return kExitBadInput;
+    }
     progress.phase("measuring the compensated program");
-    auto after = before ? run(*compensated, o->compensated_trace) : before;
-    if (!before || !after) {
-      report((before ? after : before).error());
+    const auto after = run(*compensated, o->compensated_trace);
+    if (!after) {
+      report(after.error());
       return kExitBadInput;
     }
     const emit::DiffResult diff = emit::diff(original->program, original->toolpath, compensated->program,

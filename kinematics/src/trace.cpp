@@ -183,7 +183,7 @@ std::vector<std::size_t> feed_rows(const Trace& trace, const std::vector<std::ui
   return rows;
 }
 
-Expected<TracePoses> trace_poses(const kin::Trace& trace, const kin::Machine& m, bool command) {
+Expected<TracePoses> trace_poses(const Trace& trace, const Machine& m, bool command) {
   const auto& tip = command ? trace.tip_command : trace.tip_actual;
   const auto& axes = command ? trace.command : trace.actual;
   const char* suffix = command ? "cmd" : "act";
@@ -198,8 +198,8 @@ Expected<TracePoses> trace_poses(const kin::Trace& trace, const kin::Machine& m,
     return p;
   }
   std::string missing;
-  for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (m.has_axis[k] && axes[static_cast<std::size_t>(k)].empty()) missing += fmt::format(" {}_{}", kin::kAxisLetters[k], suffix);
+  for (int k = 0; k < kAxisCount; ++k) {
+    if (m.has_axis[k] && axes[static_cast<std::size_t>(k)].empty()) missing += fmt::format(" {}_{}", kAxisLetters[k], suffix);
   }
   if (!missing.empty()) {
     return Error{fmt::format("{0}:1:1: error: no tool-tip columns x_{1} .. k_{1}, and the axis columns "
@@ -207,11 +207,11 @@ Expected<TracePoses> trace_poses(const kin::Trace& trace, const kin::Machine& m,
                              missing)};
   }
   for (std::size_t r = 0; r < trace.size(); ++r) {
-    kin::JointVector q = kin::JointVector::Zero();
-    for (int k = 0; k < kin::kAxisCount; ++k) {
+    JointVector q = JointVector::Zero();
+    for (int k = 0; k < kAxisCount; ++k) {
       if (m.has_axis[k]) q[k] = axes[k][r];
     }
-    const kin::ToolPose pose = kin::forward(m, q);
+    const ToolPose pose = forward(m, q);
     p.tips.push_back(pose.tip);
     p.axes.push_back(pose.axis);
   }

@@ -39,8 +39,6 @@ void replace_all(std::string& s, std::string_view from, std::string_view to) {
 /// ids (the same in every gnuplot SVG) made the plot's own.
 std::string inline_svg(std::string svg, const std::string& id) {
   if (svg.rfind("<?xml", 0) == 0) svg.erase(0, svg.find('\n') + 1);
-  replace_all(svg, " xmlns=\"http://www.w3.org/2000/svg\"", "");
-  replace_all(svg, " xmlns:xlink=\"http://www.w3.org/1999/xlink\"", "");
   replace_all(svg, "xmlns=\"http://www.w3.org/2000/svg\"", "");
   replace_all(svg, "xmlns:xlink=\"http://www.w3.org/1999/xlink\"", "");
   replace_all(svg, "gpDot", id + "-dot");
@@ -97,9 +95,8 @@ struct Listing {
 
 std::string place_rows(const Run& r, Listing& listing) {
   std::string rows;
-  const auto places = worst_places(r, kWorstPlaces);
-  for (std::size_t i = 0; i < places.size(); ++i) {
-    const Place& p = places[i];
+  for (std::size_t i = 0; i < r.worst.size(); ++i) {
+    const Place& p = r.worst[i];
     listing.marked.insert(p.line);
     const nc::Program& prog = *listing.program;
     const std::string text = p.line >= 1 && p.line <= prog.blocks.size() ? std::string(prog.text(prog.blocks[p.line - 1])) : "";

@@ -92,9 +92,8 @@ std::string chromatogram_panel(const std::string& name, const std::string& title
     d += fmt::format("{:.4f} {:.4f} {:.4f} {:.4g}\n", s[a].x(), s[a].y(), s[a].z(), worst);
   }
   d += fmt::format("EOD\n$worst_{} << EOD\n", name);
-  const auto places = worst_places(r, kWorstPlaces);
-  for (std::size_t i = 0; i < places.size(); ++i) {
-    const est::Vec3& q = s[places[i].sample];
+  for (std::size_t i = 0; i < r.worst.size(); ++i) {
+    const est::Vec3& q = s[r.worst[i].sample];
     d += fmt::format("{:.4f} {:.4f} {:.4f} {}\n", q.x(), q.y(), q.z(), i + 1);
   }
   d += "EOD\n";

@@ -1,9 +1,8 @@
 // One program's prediction as the page shows it, and its worst places.
-#include <algorithm>
-#include <cstdlib>
-#include <deque>
-
 #include <fmt/format.h>
+
+#include <algorithm>
+#include <deque>
 
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/report/report.hpp"
@@ -21,6 +20,7 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
   if (!measured) return Error{measured.error()};
   r.measured = std::move(*measured);
   r.source = "predicted on " + m.name;
+  r.worst = worst_places(r, kWorstPlaces);
   return r;
 }
 
@@ -62,6 +62,7 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
   }
   r.measured = comp::measure_samples(ideal, std::move(samples), trace.t.back() - trace.t.front());
   r.source = "measured: " + trace.file;
+  r.worst = worst_places(r, kWorstPlaces);
   return r;
 }
 

@@ -383,6 +383,20 @@ std::string columns_of(const std::string& csv, const std::vector<std::string>& k
   return out;
 }
 
+TEST_F(Cli, NoOutputOverAnyInput) {
+  // Every input of a command is protected, not only its first: estimate's --program too.
+  const std::string program = "G90 G21 G94\nG0 X0 Y0 Z0 A0 B0\nG1 X20 Y5 A5 F2000\nM30\n";
+  write("p.nc", program);
+  ASSERT_EQ(ndcomp(fmt::format("simulate '{}' -o '{}'", path("p.nc"), path("t.csv"))).code, 0);
+  for (const std::string& output : {fmt::format("-o '{}'", path("p.nc")),
+                                   fmt::format("-o '{}' --summary '{}'", path("e.csv"), path("p.nc"))}) {
+    const RunResult r = ndcomp(fmt::format("estimate '{}' --program '{}' {}", path("t.csv"), path("p.nc"), output));
+    EXPECT_EQ(r.code, 1) << output;
+    EXPECT_NE(r.err.find(fmt::format("would overwrite the input {}", path("p.nc"))), std::string::npos) << r.err;
+    EXPECT_EQ(test::slurp(path("p.nc")), program) << output;
+  }
+}
+
 TEST_F(Cli, EstimateWritesErrorsSummaryAndTable) {
   // Every 4th period: a quarter of the samples, the estimate's cost.
   ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc --period 0.004 -o '{}'", path("t.csv"))).code, 0);

@@ -20,13 +20,23 @@
 
 namespace ndcomp::report {
 
-/// One program's prediction, per measured sample (the feed moves').
+/// A worst place of a run: where its ND error peaks.
+struct Place {
+  std::size_t sample = 0;
+  double nd_mm = 0;
+  std::uint32_t line = 0;
+};
+/// Worst places marked on the page, per program.
+inline constexpr std::size_t kWorstPlaces = 5;
+
+/// One program's prediction (or measured trace), per measured sample (the feed moves').
 struct Run {
   comp::Measurement measured;
   std::vector<double> t;                    ///< [s]
   std::vector<std::uint32_t> line;          ///< source line of the block commanding it
   std::vector<kin::JointVector> following;  ///< command - actual [mm | rad]; empty: not known
   std::string source;  ///< "predicted on <machine>" or "measured: <trace file>"
+  std::vector<Place> worst;  ///< its kWorstPlaces worst places (worst_places)
 };
 
 /// Predicts `tp` on `m` and measures it against `ideal` (the original program's).
@@ -44,15 +54,6 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
 /// origin; under RTCP (G43.4) the programmed X Y Z is the tool tip itself. Keeps a reference to
 /// `machine`.
 emit::ToolPoseOf tool_pose_of(const kin::Machine& machine);
-
-/// A worst place of a run: where its ND error peaks.
-struct Place {
-  std::size_t sample = 0;
-  double nd_mm = 0;
-  std::uint32_t line = 0;
-};
-/// Worst places marked on the page, per program.
-inline constexpr std::size_t kWorstPlaces = 5;
 
 /// The `count` largest peaks of the ND error, largest first: samples as large as any within a
 /// twentieth of the run's samples, and that far from each other (so that a corner is marked once).
