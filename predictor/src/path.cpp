@@ -61,32 +61,28 @@ Eigen::Vector3d direction(const Segment& g, bool at_end) {
   return n > 0 ? Eigen::Vector3d(d / n) : d;
 }
 
-/// How fast the axes move per unit of s (largest |dq/ds|, |d2q/ds2| along the segment), and the
-/// programmed feed as a speed along s.
-struct Rates {
-  JointVector d = JointVector::Zero(), c = JointVector::Zero();
-  double feed = 0;
-};
-
 /// Limits along s: every axis within its velocity, and within `share` of its acceleration and
 /// jerk, counting the curvature terms q'' v^2 and 3 q'' v a.
-Expected<MotionLimits> limits_along(const kin::Machine& m, const Rates& r, double share) {
-  double v = r.feed, a = std::numeric_limits<double>::infinity(), jerk = a;
+/// `rate`, `bend`: the largest |dq/ds|, |d2q/ds2| of each axis along the segment; `feed`: the
+/// programmed feed as a speed along s.
+Expected<MotionLimits> limits_along(const kin::Machine& m, const JointVector& rate,
+                                    const JointVector& bend, double feed, double share) {
+  double v = feed, a = std::numeric_limits<double>::infinity(), jerk = a;
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k]) continue;
     const kin::AxisLimits& l = m.limits[k];
-    if (r.d[k] > 0) v = std::min(v, l.velocity / r.d[k]);
-    if (r.c[k] > 0) v = std::min(v, std::sqrt(0.5 * share * l.acceleration / r.c[k]));
+    if (rate[k] > 0) v = std::min(v, l.velocity / rate[k]);
+    if (bend[k] > 0) v = std::min(v, std::sqrt(0.5 * share * l.acceleration / bend[k]));
   }
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k]) continue;
     const kin::AxisLimits& l = m.limits[k];
-    const double jerk_share = r.c[k] > 0 ? 0.5 * share * l.jerk : share * l.jerk;
-    if (r.d[k] > 0) {
-      a = std::min(a, (share * l.acceleration - r.c[k] * v * v) / r.d[k]);
-      jerk = std::min(jerk, jerk_share / r.d[k]);
+    const double jerk_share = bend[k] > 0 ? 0.5 * share * l.jerk : share * l.jerk;
+    if (rate[k] > 0) {
+      a = std::min(a, (share * l.acceleration - bend[k] * v * v) / rate[k]);
+      jerk = std::min(jerk, jerk_share / rate[k]);
     }
-    if (r.c[k] > 0) a = std::min(a, 0.5 * share * l.jerk / (3 * r.c[k] * v));
+    if (bend[k] > 0) a = std::min(a, 0.5 * share * l.jerk / (3 * bend[k] * v));
   }
   if (!(v > 0) || !std::isfinite(v) || !(a > 0) || !(jerk > 0)) {
     return Error{"no feed is possible on this move within the axis limits"};
@@ -182,41 +178,75 @@ Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, c
   return q;
 }
 
-Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
-                          const kin::Machine& m) {
-  Path path;
-  path.file = program.file;
-  for (int i = 0; i < kin::kAxisCount; ++i) path.start[i] = tp.start[i] + tp.frames[0].origin[i];
+PathBuilder::PathBuilder(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m)
+    : program_(program), tp_(tp), machine_(m) {
+  for (int i = 0; i < kin::kAxisCount; ++i) start_[i] = tp.start[i] + tp.frames[0].origin[i];
+  q_ = start_;
+}
+
+const std::string& PathBuilder::file() const { return program_.file; }
+
+void PathBuilder::rewind() {
+  q_ = start_;
+  move_ = 0;
+  pending_.clear();
+  previous_stops_ = true;
+}
+
+Expected<bool> PathBuilder::next(Segment& out) {
+  if (move_ == 0) {
+    for (int i = 0; i < kin::kAxisCount; ++i) {
+      if ((tp_.axes_used >> i & 1) && !machine_.has_axis[i]) {
+        return Error{fmt::format("{}: error: the program moves {}, which machine {} does not have",
+                                 program_.file, kin::kAxisLetters[i], machine_.name)};
+      }
+    }
+  }
+  while (pending_.size() < 2 && move_ < tp_.moves.size()) {
+    if (auto r = read(); !r) return Error{r.error()};
+  }
+  if (pending_.empty()) return false;
+  Pending& p = pending_.front();
+  Segment& g = p.segment;
+  if (pending_.size() == 1) g.stop_at_end = true;  // the end of the program
+  if (g.kind != Kind::kDwell) {
+    // A segment that starts and ends at rest has no junction to leave room for.
+    const bool alone = g.stop_at_end && previous_stops_;
+    auto l = limits_along(machine_, p.rate, p.bend, p.feed, alone ? 1.0 : kPathShare);
+    if (!l) return Error{fmt::format("{}:{}: error: {}", program_.file, g.line, l.error())};
+    g.limits = *l;
+  }
+  previous_stops_ = g.stop_at_end;
+  out = std::move(g);
+  pending_.pop_front();
+  return true;
+}
+
+Expected<bool> PathBuilder::read() {
+  const nc::Program& program = program_;
+  const nc::Toolpath& tp = tp_;
+  const kin::Machine& m = machine_;
   auto where = [&](const nc::Move& mv) {  // "file:line: error"
     return fmt::format("{}:{}: error", program.file, program.blocks[mv.block].line);
   };
-  for (int i = 0; i < kin::kAxisCount; ++i) {
-    if ((tp.axes_used >> i & 1) && !m.has_axis[i]) {
-      return Error{fmt::format("{}: error: the program moves {}, which machine {} does not have",
-                               program.file, kin::kAxisLetters[i], m.name)};
-    }
-  }
-  JointVector q = path.start;
-  std::vector<Segment>& out = path.segments;
-  out.reserve(tp.moves.size());
-  std::vector<Rates> rates;  // per segment, dwells included
-  rates.reserve(tp.moves.size());
-  for (std::size_t i = 0; i < tp.moves.size(); ++i) {
+  for (; move_ < tp.moves.size(); ++move_) {
+    const std::size_t i = move_;
     const nc::Move& mv = tp.moves[i];
     Segment g;
     g.move = static_cast<std::uint32_t>(i);
     g.line = program.blocks[mv.block].line;
-    g.q0 = q;
+    g.q0 = q_;
     if (mv.kind == nc::MoveKind::kDwell) {
       g.kind = Kind::kDwell;
       g.measure = Measure::kTime;
       g.length = mv.feed;
-      g.q1 = q;
+      g.q1 = q_;
       g.stop_at_end = true;
-      if (!out.empty()) out.back().stop_at_end = true;
+      if (!pending_.empty()) pending_.back().segment.stop_at_end = true;
       if (g.length > 0) {
-        out.push_back(g);
-        rates.emplace_back();
+        pending_.push_back({g, {}, {}, 0});
+        ++move_;
+        return true;
       }
       continue;
     }
@@ -224,7 +254,7 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
       return Error{fmt::format("{}: feed per revolution (G95) needs the spindle speed, which the "
                                "predictor does not model; program G94 or G93", where(mv))};
     }
-    auto end = move_axes(m, tp, mv, q);
+    auto end = move_axes(m, tp, mv, q_);
     if (!end) return Error{fmt::format("{}: {}", where(mv), end.error())};
     g.q1 = *end;
     if (auto v = m.limit_violation(g.q1)) return Error{fmt::format("{}: {}", where(mv), *v)};
@@ -323,10 +353,9 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
     }
     g.direction0 = direction(g, false);
     g.direction1 = direction(g, true);
-    rates.push_back({d_max, c_max, feed_speed});
     g.stop_at_end = (mv.flags & (nc::kExactStop | nc::kStopAfter)) != 0 || g.rapid;
-    if (!out.empty()) {
-      Segment& p = out.back();
+    if (!pending_.empty()) {
+      Segment& p = pending_.back().segment;
       const nc::Move& pm = tp.moves[p.move];
       if (g.rapid || p.measure != g.measure || is_tip(p) != tip || pm.feed_mode != mv.feed_mode ||
           pm.frame != mv.frame || ((pm.flags | mv.flags) & nc::kMachineCoords) ||
@@ -334,22 +363,32 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
         p.stop_at_end = true;
       }
     }
-    q = g.q1;
-    out.push_back(g);
+    q_ = g.q1;
+    pending_.push_back({g, d_max, c_max, feed_speed});
+    ++move_;
+    return true;
   }
-  if (!out.empty()) out.back().stop_at_end = true;
-  // A segment that starts and ends at rest has no junction to leave room for.
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    Segment& g = out[i];
-    if (g.kind == Kind::kDwell) continue;
-    const bool alone = g.stop_at_end && (i == 0 || out[i - 1].stop_at_end);
-    auto l = limits_along(m, rates[i], alone ? 1.0 : kPathShare);
-    if (!l) {
-      return Error{fmt::format("{}:{}: error: {}", program.file, g.line, l.error())};
-    }
-    g.limits = *l;
+  return false;
+}
+
+Expected<bool> PathSegments::next(Segment& out) {
+  if (next_ >= path_.segments.size()) return false;
+  out = path_.segments[next_++];
+  return true;
+}
+
+Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
+                          const kin::Machine& m) {
+  PathBuilder builder(program, tp, m);
+  Path path{program.file, {}, builder.start()};
+  path.segments.reserve(tp.moves.size());
+  Segment g;
+  for (;;) {
+    auto more = builder.next(g);
+    if (!more) return Error{more.error()};
+    if (!*more) return path;
+    path.segments.push_back(std::move(g));
   }
-  return path;
 }
 
 }  // namespace ndcomp::pred

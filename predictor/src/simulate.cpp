@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -13,12 +14,22 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
                                      const kin::Machine& m,
                                      const std::function<void(const kin::TraceSample&)>& sink,
                                      const SimulateOptions& options) {
-  auto path = build_path(program, tp, m);
-  if (!path) return Error{path.error()};
-  auto plan = plan_feed(std::move(*path), m);
-  if (!plan) return Error{plan.error()};
-  const JointVector start =
-      plan->path.segments.empty() ? plan->path.start : plan->path.segments.front().q0;
+  // The path is built and planned as the interpolator reads it, once per pass of the feed
+  // repairs and once more for the samples: a long program's path is never held whole.
+  PathBuilder source(program, tp, m);
+  const std::size_t moves = tp.moves.size();
+  std::size_t passes = 1;  // of the repairs, seen so far; the samples' pass follows
+  auto report = [&](std::size_t pass, std::size_t move) {
+    if (options.progress) options.progress(pass * moves + move, (passes + 1) * moves);
+  };
+  auto cuts = feed_cuts(source, m, [&](int pass, std::uint32_t move) {
+    passes = std::max(passes, static_cast<std::size_t>(pass) + 1);
+    report(pass, move);
+  });
+  if (!cuts) return Error{cuts.error()};
+  source.rewind();
+  FeedPlanner plan(source, m, *cuts);
+  const JointVector start = source.start();
   std::array<std::optional<AxisServo>, kin::kAxisCount> drives;
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k]) continue;
@@ -27,7 +38,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     if (*p) drives[k].emplace(**p, m.interpolator, start[k], kin::is_rotary(k));
   }
   SimulationSummary summary;
-  summary.feed_repairs = plan->repairs;
+  summary.feed_repairs = cuts->passes;
   kin::TraceSample s;
   auto step = [&](const JointVector& command, std::uint32_t line, bool rapid, std::size_t index) {
     s.t = static_cast<double>(index) * m.interpolator.period_s;
@@ -52,7 +63,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     return true;
   };
   const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
-  Interpolator ip(m, *plan);
+  Interpolator ip(m, plan);
   CommandSample c;
   std::uint32_t line = 0;
   bool rapid = false;
@@ -60,13 +71,15 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   while (ip.next(c, summary.samples == 0 || waited >= settle || in_position())) {
     waited = ip.held() > held ? waited + 1 : 0;
     held = ip.held();
-    if (!plan->path.segments.empty()) {
-      line = plan->path.segments[c.segment].line;
-      rapid = plan->path.segments[c.segment].rapid;
+    const Segment* g = ip.segment(c.segment);
+    if (g) {
+      line = g->line;
+      rapid = g->rapid;
     }
     step(c.q, line, rapid, c.index);
-    if (options.progress && c.index % 4096 == 0) options.progress(c.segment, plan->path.segments.size());
+    if (g && c.index % 4096 == 0) report(passes, g->move);
   }
+  if (ip.error()) return *ip.error();
   // The drives still lag the last command: hold it until they settle.
   const JointVector last = s.command;
   for (std::size_t i = 0; i < settle && !in_position(); ++i) step(last, line, rapid, summary.samples);

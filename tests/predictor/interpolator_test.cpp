@@ -59,8 +59,8 @@ std::vector<CommandSample> samples(const kin::Machine& m, const Plan& plan) {
   return out;
 }
 
-void expect_within_limits(const kin::Machine& m, const Plan& plan, const std::string& what) {
-  const CommandExtremes e = command_extremes(m, plan);
+void expect_within_limits(const kin::Machine& m, Interpolator& ip, const std::string& what) {
+  const CommandExtremes e = command_extremes(m, ip);
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k]) continue;
     const kin::AxisLimits& l = m.limits[k];
@@ -68,6 +68,11 @@ void expect_within_limits(const kin::Machine& m, const Plan& plan, const std::st
     EXPECT_LE(e.acceleration[k], l.acceleration * (1 + 1e-9)) << what << " axis " << kin::kAxisLetters[k];
     EXPECT_LE(e.jerk[k], l.jerk * (1 + 1e-9)) << what << " axis " << kin::kAxisLetters[k];
   }
+}
+
+void expect_within_limits(const kin::Machine& m, const Plan& plan, const std::string& what) {
+  Interpolator ip(m, plan);
+  expect_within_limits(m, ip, what);
 }
 
 std::string example(const char* name) {
@@ -236,9 +241,11 @@ TEST(Interpolator, InverseTimeBlocksTakeTheirTime) {
 TEST(Interpolator, RapidsRunAtTheAxisRapidRate) {
   const kin::Machine m = machine();
   Predicted p = plan_of("G21 G90 G00 X250\n", m);
-  EXPECT_NEAR(command_extremes(m, p.plan).velocity[kin::kX], 250.0, 1e-6);
+  Interpolator x(m, p.plan);
+  EXPECT_NEAR(command_extremes(m, x).velocity[kin::kX], 250.0, 1e-6);
   Predicted a = plan_of("G21 G90 G00 A60\n", m);  // A: 90 deg/s
-  EXPECT_NEAR(command_extremes(m, a.plan).velocity[kin::kA], units::deg_to_rad(90), 1e-8);
+  Interpolator ia(m, a.plan);
+  EXPECT_NEAR(command_extremes(m, ia).velocity[kin::kA], units::deg_to_rad(90), 1e-8);
 }
 
 TEST(Interpolator, ArcsAreInterpolatedOnTheArc) {
@@ -322,6 +329,134 @@ TEST(Interpolator, RefusesWhatTheMachineCannotDo) {
     ASSERT_FALSE(path) << c.text;
     EXPECT_NE(path.error().find(c.message), std::string::npos) << path.error();
   }
+}
+
+/// A CAM-like five-axis path of `blocks` short lines (0.1-0.2 mm at F1500-1560) with an exact
+/// stop, a dwell and a rapid inside: long runs without a stop, where the end speeds depend on
+/// segments far ahead.
+std::string dense_program(int blocks) {
+  std::string text = "G21 G90 G17 G94\nG00 X120 Y0 Z50\nG01 Z-10 F1500\n";
+  for (int i = 0; i < blocks; ++i) {
+    const double t = i * 1e-3;
+    if (i == blocks / 3) text += "G04 P0.05\n";
+    if (i == blocks / 2) text += "G09 ";
+    if (i == 2 * blocks / 3) text += "G00 Z-9\n";
+    text += fmt::format("G01 X{:.4f} Y{:.4f} Z{:.4f} A{:.3f} B{:.3f} F{}\n", 120 * std::cos(t), 80 * std::sin(1.3 * t),
+                        -10 + 5 * std::sin(0.7 * t), 25 * std::sin(0.5 * t), 40 * std::cos(0.3 * t), 1500 + (i % 7) * 10);
+  }
+  return text + "M30\n";
+}
+
+/// Reads a program's path as it is built, counting the segments read.
+class CountingSource final : public SegmentSource {
+ public:
+  CountingSource(const test::Resolved& r, const kin::Machine& m) : builder_(r.parsed.program, r.tp(), m) {}
+  Expected<bool> next(Segment& out) override {
+    auto more = builder_.next(out);
+    if (more && *more) ++read;
+    return more;
+  }
+  void rewind() override {
+    builder_.rewind();
+    read = 0;
+  }
+  [[nodiscard]] const JointVector& start() const override { return builder_.start(); }
+  [[nodiscard]] const std::string& file() const override { return builder_.file(); }
+  std::size_t read = 0;
+
+ private:
+  PathBuilder builder_;
+};
+
+struct Streamed {
+  std::vector<CommandSample> samples;
+  std::size_t most_ahead = 0;  ///< segments read beyond the one being interpolated
+  std::size_t most_held = 0;   ///< planned segments the interpolator held
+};
+
+Streamed stream(const test::Resolved& r, const kin::Machine& m, const PlannerOptions& options) {
+  CountingSource source(r, m);
+  auto cuts = feed_cuts(source, m);
+  EXPECT_TRUE(cuts) << (cuts ? "" : cuts.error());
+  source.rewind();
+  FeedPlanner planner(source, m, *cuts, options);
+  Interpolator ip(m, planner);
+  Streamed out;
+  CommandSample c;
+  while (ip.next(c)) {
+    out.samples.push_back(c);
+    out.most_ahead = std::max(out.most_ahead, source.read - c.path_segment);
+    out.most_held = std::max(out.most_held, ip.held_segments());
+  }
+  EXPECT_FALSE(ip.error());
+  return out;
+}
+
+void expect_same_samples(const std::vector<CommandSample>& a, const std::vector<CommandSample>& b,
+                         const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const bool same = a[i].index == b[i].index && a[i].q == b[i].q && a[i].path == b[i].path &&
+                      a[i].segment == b[i].segment && a[i].path_segment == b[i].path_segment;
+    differ += same ? 0 : 1;
+  }
+  EXPECT_EQ(differ, 0u) << what << ": samples differ";
+}
+
+TEST(Planner, StreamedSamplesEqualThoseOfTheWholePath) {
+  // The reference reads the whole path before it plans a segment: the backward pass from the
+  // end of the path (or the first stop), as a planner holding the path whole does.
+  PlannerOptions whole;
+  whole.first_ahead = whole.max_ahead = std::numeric_limits<std::size_t>::max();
+  PlannerOptions least;
+  least.first_ahead = 2;
+  const kin::Machine m = machine();
+  std::vector<std::pair<std::string, std::string>> programs{{"dense", dense_program(4000)}};
+  for (const char* name : {"s-path", "butterfly-rtcp", "five_axis_demo"}) programs.emplace_back(name, example(name));
+  for (const auto& [name, text] : programs) {
+    const test::Resolved r = test::run(text);
+    ASSERT_TRUE(r.ok()) << r.messages();
+    const Streamed reference = stream(r, m, whole);
+    EXPECT_GT(reference.samples.size(), 1000u) << name;
+    expect_same_samples(stream(r, m, {}).samples, reference.samples, name + ", default look-ahead");
+    expect_same_samples(stream(r, m, least).samples, reference.samples, name + ", reading 2 ahead at first");
+    const Predicted p = plan_of(text, m);  // plan_feed, held whole
+    expect_same_samples(samples(m, p.plan), reference.samples, name + ", plan held whole");
+  }
+}
+
+TEST(Planner, ReadsOnlyAsFarAheadAsTheBackwardPassNeeds) {
+  const kin::Machine m = machine();
+  const test::Resolved r = test::run(dense_program(12000));
+  ASSERT_TRUE(r.ok()) << r.messages();
+  const Streamed s = stream(r, m, {});
+  fmt::print("[ measured ] dense path of 12,000 blocks: read at most {} segments ahead, held at most {}\n",
+             s.most_ahead, s.most_held);
+  EXPECT_LT(s.most_ahead, 3000u);
+  EXPECT_LT(s.most_held, 64u);
+  EXPECT_GT(s.most_ahead, 64u);  // beyond the machine's 64 look-ahead blocks: the pass needs more
+}
+
+TEST(Planner, AShortBufferPlansAsIfTheMotionStoppedAfterIt) {
+  // 66 segments ahead at most (the machine's 64 look-ahead blocks and 2): on the dense path the
+  // backward pass from rest does not meet a bound within them, so the planner slows down for
+  // a stop that does not come, and still keeps every axis within its limits.
+  const kin::Machine m = machine();
+  const test::Resolved r = test::run(dense_program(3000));
+  ASSERT_TRUE(r.ok()) << r.messages();
+  PlannerOptions short_buffer;
+  short_buffer.max_ahead = 0;
+  const Streamed full = stream(r, m, {}), cut = stream(r, m, short_buffer);
+  EXPECT_LE(cut.most_ahead, 66u + 1);
+  EXPECT_GT(cut.samples.size(), full.samples.size() + 100);  // slower
+  CountingSource source(r, m);
+  auto cuts = feed_cuts(source, m);
+  ASSERT_TRUE(cuts);
+  source.rewind();
+  FeedPlanner planner(source, m, *cuts, short_buffer);
+  Interpolator ip(m, planner);
+  expect_within_limits(m, ip, "short buffer");
 }
 
 }  // namespace

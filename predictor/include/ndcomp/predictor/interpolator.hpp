@@ -7,29 +7,38 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include "ndcomp/core/expected.hpp"
 #include "ndcomp/predictor/path.hpp"
+#include "ndcomp/predictor/planner.hpp"
 #include "ndcomp/predictor/scurve.hpp"
 
 namespace ndcomp::pred {
 
-/// The feed profile of every segment.
+/// The feed profile of every segment of a path held whole.
 struct Plan {
   Path path;
   std::vector<SCurve> profiles;    ///< per segment (unused for dwells)
   std::vector<double> start_time;  ///< per segment [s], on the raw (unfiltered) time line
-  /// Per segment, the largest speed its end junction allows by its geometry (the turn and the
-  /// curvature step of every axis) and the feed repairs [mm/s or rad/s]; 0 at a stop.
-  std::vector<double> junction_cap;
+  std::vector<double> junction_cap;  ///< per segment, PlannedSegment::junction_cap
   double end_time = 0;             ///< when the raw command reaches the last end point
-  int filter1 = 1, filter2 = 1;    ///< moving-average lengths [periods]
-  double period_s = 0.001;
+  PlanTiming timing;
   int repairs = 0;                 ///< passes that lowered the feed to meet a limit
 };
 
-/// Plans the feed over the path. Fails only when the limits cannot be met.
+/// The feed repairs of a path: it is planned and its command sampled, and where a sample's
+/// finite differences exceed an axis' velocity, acceleration or jerk limit, the limits of the
+/// segments behind that sample are lowered by kRepairFactor; then again, until none does. Fails
+/// as the path or its planning fails, or after 30 passes. `progress` is called every 4096
+/// samples with the pass and the move of the segment reached.
+Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
+                             const std::function<void(int, std::uint32_t)>& progress = {});
+
+/// Plans the feed over a path held whole (its repairs included).
 Expected<Plan> plan_feed(Path path, const kin::Machine& m);
 
 struct CommandSample {
@@ -42,21 +51,39 @@ struct CommandSample {
 };
 
 /// Streams the command samples of a plan, from the start position at t = 0 until the filtered
-/// command has come to rest on the last end point.
+/// command has come to rest on the last end point. Holds only the planned segments it still
+/// needs: those of the last few periods.
 class Interpolator {
  public:
-  Interpolator(const kin::Machine& m, const Plan& plan);
-  /// The next sample; false when the motion is over. `in_position`: whether the drives have
-  /// reached the last command (within the machine's in-position band). At an exact stop the
-  /// command rests on the end point until they have, as a controller's in-position check
-  /// holds the next block.
+  Interpolator(const kin::Machine& m, PlanStream& plan);
+  Interpolator(const kin::Machine& m, const Plan& plan);  ///< replays a plan held whole
+  /// The next sample; false when the motion is over or the plan has failed (error()). `in_position`:
+  /// whether the drives have reached the last command (within the machine's in-position band).
+  /// At an exact stop the command rests on the end point until they have, as a controller's
+  /// in-position check holds the next block.
   bool next(CommandSample& out, bool in_position = true);
+  [[nodiscard]] const std::optional<Error>& error() const { return error_; }
   [[nodiscard]] std::size_t held() const { return held_; }  ///< periods spent waiting so far
+  /// A segment of the last sample (its `segment` or `path_segment`); null for an empty path.
+  [[nodiscard]] const Segment* segment(std::uint32_t index) const;
+  /// The segments [first, last) whose time on the raw time line meets [t0, t1], within the
+  /// last few periods.
+  std::pair<std::size_t, std::size_t> segments_between(double t0, double t1);
+  [[nodiscard]] const PlanTiming& timing() const { return timing_; }
+  [[nodiscard]] std::size_t held_segments() const { return live_.size(); }
 
  private:
+  void begin();
+  bool read_next();
   JointVector raw_at(std::size_t k, std::uint32_t& segment);
+  std::unique_ptr<PlanStream> replay_;
+  PlanStream& plan_;
   const kin::Machine& machine_;
-  const Plan& plan_;
+  PlanTiming timing_;
+  std::deque<PlannedSegment> live_;  ///< segments first_, first_ + 1, ...
+  std::size_t first_ = 0;
+  bool plan_done_ = false;
+  std::optional<Error> error_;
   std::size_t k_ = 0, last_ = 0, held_ = 0;
   std::uint32_t segment_ = 0;
   std::deque<JointVector> window1_, window2_;
@@ -69,6 +96,6 @@ struct CommandExtremes {
   JointVector velocity = JointVector::Zero(), acceleration = JointVector::Zero(),
               jerk = JointVector::Zero();
 };
-CommandExtremes command_extremes(const kin::Machine& m, const Plan& plan);
+CommandExtremes command_extremes(const kin::Machine& m, Interpolator& ip);
 
 }  // namespace ndcomp::pred

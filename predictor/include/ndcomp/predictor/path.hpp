@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <string>
 #include <vector>
 
@@ -73,9 +74,64 @@ struct Path {
   JointVector start = JointVector::Zero();  ///< axes before the first segment
 };
 
-/// Builds the segments of a resolved program on a machine. Fails with `file:line: message`
-/// for what the machine cannot do: an axis the program moves that the machine lacks, a pose
-/// out of reach or beyond a limit, feed per revolution, a zero feed.
+/// Segments in path order, one at a time, so that a long program's path need not be held
+/// whole: the interpolator reads a few thousand segments ahead and forgets those it has run.
+class SegmentSource {
+ public:
+  virtual ~SegmentSource() = default;
+  /// The next segment; false after the last.
+  virtual Expected<bool> next(Segment& out) = 0;
+  /// Back to the first segment (the feed repairs read the path once per pass).
+  virtual void rewind() = 0;
+  [[nodiscard]] virtual const JointVector& start() const = 0;  ///< axes before the first segment
+  [[nodiscard]] virtual const std::string& file() const = 0;   ///< the program's, for messages
+};
+
+/// Builds the segments of a resolved program on a machine as they are read. Fails with
+/// `file:line: message` for what the machine cannot do: an axis the program moves that the
+/// machine lacks, a pose out of reach or beyond a limit, feed per revolution, a zero feed.
+class PathBuilder final : public SegmentSource {
+ public:
+  PathBuilder(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m);
+  Expected<bool> next(Segment& out) override;
+  void rewind() override;
+  [[nodiscard]] const JointVector& start() const override { return start_; }
+  [[nodiscard]] const std::string& file() const override;
+
+ private:
+  /// A built segment with its largest |dq/ds| and |d2q/ds2| and its feed along s: its limits
+  /// wait for the segment after it, which decides whether it stops.
+  struct Pending {
+    Segment segment;
+    JointVector rate = JointVector::Zero(), bend = JointVector::Zero();
+    double feed = 0;
+  };
+  /// Reads moves until one more segment is pending or the moves are over.
+  Expected<bool> read();
+  const nc::Program& program_;
+  const nc::Toolpath& tp_;
+  const kin::Machine& machine_;
+  JointVector start_ = JointVector::Zero(), q_ = JointVector::Zero();
+  std::size_t move_ = 0;
+  std::deque<Pending> pending_;
+  bool previous_stops_ = true;  ///< the segment handed out last stopped at its end
+};
+
+/// The segments of a path held whole.
+class PathSegments final : public SegmentSource {
+ public:
+  explicit PathSegments(const Path& path) : path_(path) {}
+  Expected<bool> next(Segment& out) override;
+  void rewind() override { next_ = 0; }
+  [[nodiscard]] const JointVector& start() const override { return path_.start; }
+  [[nodiscard]] const std::string& file() const override { return path_.file; }
+
+ private:
+  const Path& path_;
+  std::size_t next_ = 0;
+};
+
+/// The whole path of a resolved program (PathBuilder's segments, held).
 Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
                           const kin::Machine& m);
 

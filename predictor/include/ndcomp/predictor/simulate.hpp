@@ -26,7 +26,8 @@ struct SimulateOptions {
   /// The longest wait for the drives at an exact stop and at the end of the program, for the
   /// machine's in-position band [s].
   double max_settle_s = 1.0;
-  /// Called every 4096 samples with the segment reached and the path's segments.
+  /// Called every 4096 samples with the moves gone through and to go through, counted once in
+  /// each pass: those of the feed repairs (one at least) and the samples' pass.
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
