@@ -1,9 +1,9 @@
 #pragma once
-/// The controller's interpolator: look-ahead feed planning with S-curve profiles along the
-/// segments of a Path, axis commands every interpolation period, then acceleration/deceleration
-/// after interpolation (two moving averages). The command never exceeds an axis' velocity,
-/// acceleration or jerk limit as seen by finite differences over the period: the planner's
-/// bounds are checked on the sampled command and the feed lowered where one is not met.
+/// The controller's interpolator: axis commands every interpolation period along the planned
+/// segments (planner.hpp), then acceleration/deceleration after interpolation (two moving
+/// averages). The command never exceeds an axis' velocity, acceleration or jerk limit as seen
+/// by finite differences over the period: the planner's bounds are checked on the sampled
+/// command and the feed lowered where one is not met (feed_cuts).
 
 #include <cstdint>
 #include <deque>
