@@ -11,6 +11,7 @@
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/predictor/simulate.hpp"
+#include "machine_logs.hpp"
 #include "test_support.hpp"
 
 namespace ndcomp::pred {
@@ -412,7 +413,8 @@ TEST(Planner, StreamedSamplesEqualThoseOfTheWholePath) {
   PlannerOptions least;
   least.first_ahead = 2;
   const kin::Machine m = machine();
-  std::vector<std::pair<std::string, std::string>> programs{{"dense", dense_program(4000)}};
+  std::vector<std::pair<std::string, std::string>> programs{{"dense", dense_program(4000)},
+                                                            {"excitation (feed repaired)", test::excitation(2)}};
   for (const char* name : {"s-path", "butterfly-rtcp", "five_axis_demo"}) programs.emplace_back(name, example(name));
   for (const auto& [name, text] : programs) {
     const test::Resolved r = test::run(text);
@@ -423,7 +425,41 @@ TEST(Planner, StreamedSamplesEqualThoseOfTheWholePath) {
     expect_same_samples(stream(r, m, least).samples, reference.samples, name + ", reading 2 ahead at first");
     const Predicted p = plan_of(text, m);  // plan_feed, held whole
     expect_same_samples(samples(m, p.plan), reference.samples, name + ", plan held whole");
+    if (name.starts_with("excitation")) {
+      EXPECT_GE(p.plan.repairs, 1);
+    }
   }
+}
+
+TEST(Planner, FeedRepairsBringTheCommandWithinTheLimits) {
+  // The identification program of seed 2 reverses axes at 12,000 mm/min: planned as is, the
+  // sampled command of some axis exceeds a limit; the repair lowers the feed of the segments
+  // behind each such sample until none does.
+  const kin::Machine m = machine();
+  const test::Resolved r = test::run(test::excitation(2));
+  ASSERT_TRUE(r.ok()) << r.messages();
+  PathBuilder source(r.parsed.program, r.tp(), m);
+  const FeedCuts none;
+  FeedPlanner as_is(source, m, none);
+  Interpolator unrepaired(m, as_is);
+  const CommandExtremes e = command_extremes(m, unrepaired);
+  bool over = false;
+  for (int k = 0; k < kin::kAxisCount; ++k) {
+    const kin::AxisLimits& l = m.limits[k];
+    over = over || (m.has_axis[k] && (e.velocity[k] > l.velocity * (1 + 1e-9) ||
+                                      e.acceleration[k] > l.acceleration * (1 + 1e-9) || e.jerk[k] > l.jerk * (1 + 1e-9)));
+  }
+  EXPECT_TRUE(over);
+  auto cuts = feed_cuts(source, m);
+  ASSERT_TRUE(cuts) << cuts.error();
+  EXPECT_GE(cuts->passes, 1);
+  const auto cut = std::count_if(cuts->count.begin(), cuts->count.end(), [](std::uint8_t c) { return c > 0; });
+  EXPECT_GT(cut, 0);
+  EXPECT_LT(cut, 20);  // only those behind the samples over a limit
+  source.rewind();
+  FeedPlanner repaired(source, m, *cuts);
+  Interpolator ip(m, repaired);
+  expect_within_limits(m, ip, "repaired");
 }
 
 TEST(Planner, ReadsOnlyAsFarAheadAsTheBackwardPassNeeds) {
