@@ -376,11 +376,15 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   };
   // The speed the original program passes each node with: what its corrected junction must
   // still allow.
-  auto original_plan = pred::plan_feed(*path, m);
-  if (!original_plan) return Error{original_plan.error()};
+  std::vector<pred::SCurve> original_profiles;  // of the plan, only these are needed
+  {
+    auto plan = pred::plan_feed(*path, m);
+    if (!plan) return Error{plan.error()};
+    original_profiles = std::move(plan->profiles);
+  }
   auto original_speed = [&](const Node& n) {
     const std::size_t i = segment_of[n.move];
-    const pred::SCurve& c = original_plan->profiles[i];
+    const pred::SCurve& c = original_profiles[i];
     return n.fraction >= 1 ? c.at(c.duration()).velocity : c.speed_at_position(n.fraction * path->segments[i].length);
   };
   // The free nodes whose corrected junction allows less speed than the original passes them

@@ -124,6 +124,9 @@ Expected<Plan> plan_feed(Path path, const kin::Machine& m) {
     FeedPlanner planner(source, m, *cuts);
     p.timing = planner.timing();
     p.repairs = cuts->passes;
+    p.profiles.reserve(path.segments.size());
+    p.start_time.reserve(path.segments.size());
+    p.junction_cap.reserve(path.segments.size());
     PlannedSegment s;
     for (;;) {
       auto more = planner.next(s);
