@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <string_view>
 
 #include "ndcomp/core/units.hpp"
@@ -12,6 +13,7 @@
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/predictor/interpolator.hpp"
 #include "ndcomp/predictor/path.hpp"
+#include "ndcomp/predictor/planner.hpp"
 #include "ndcomp/predictor/simulate.hpp"
 
 namespace ndcomp::comp {
@@ -394,16 +396,27 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     std::vector<std::size_t> slowed, moves;
     auto corrected = corrected_toolpath(moves);
     if (!corrected) return slowed;  // out of reach: the next prediction says where
-    auto cp = pred::build_path(program, *corrected, m);
-    if (!cp) return slowed;
-    std::vector<std::size_t> segment(corrected->moves.size(), cp->segments.size());
-    for (std::size_t i = 0; i < cp->segments.size(); ++i) segment[cp->segments[i].move] = i;
-    auto plan = pred::plan_feed(std::move(*cp), m);
-    if (!plan) return slowed;
+    // The junction cap at each move's end, planned as the interpolator reads the path (NaN: a
+    // move without a segment, or the last one's).
+    pred::PathBuilder source(program, *corrected, m);
+    auto cuts = pred::feed_cuts(source, m);
+    if (!cuts) return slowed;
+    source.rewind();
+    pred::FeedPlanner planner(source, m, *cuts);
+    std::vector<double> cap(corrected->moves.size(), std::numeric_limits<double>::quiet_NaN());
+    pred::PlannedSegment planned;
+    std::size_t last = cap.size();
+    for (;;) {
+      auto more = planner.next(planned);
+      if (!more) return slowed;
+      if (!*more) break;
+      last = planned.segment.move;
+      cap[last] = planned.junction_cap;
+    }
+    if (last < cap.size()) cap[last] = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t k = 0; k < nodes.size(); ++k) {
-      const std::size_t i = segment[moves[k]];
-      if (nodes[k].pinned || i + 1 >= plan->junction_cap.size()) continue;
-      if (plan->junction_cap[i] < kSlowShare * original_speed(nodes[k])) slowed.push_back(k);
+      if (nodes[k].pinned || std::isnan(cap[moves[k]])) continue;
+      if (cap[moves[k]] < kSlowShare * original_speed(nodes[k])) slowed.push_back(k);
     }
     return slowed;
   };
