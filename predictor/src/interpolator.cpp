@@ -90,9 +90,10 @@ Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
     const double t = timing.period_s;
     auto failed = scan(m, ip, [&](const CommandSample& c, int axis, double v, double a, double j, double size) {
       const std::size_t k = c.index;
-      if (progress && k % 4096 == 0 && k != reported) {
+      const Segment* g = ip.segment(c.path_segment);
+      if (progress && g && k % 4096 == 0 && k != reported) {
         reported = k;
-        progress(cuts.passes, ip.segment(c.path_segment)->move);
+        progress(cuts.passes, g->move);
       }
       const kin::AxisLimits& l = m.limits[axis];
       if (!exceeds(v, l.velocity, 1, size, t) && !exceeds(a, l.acceleration, 2, size, t) &&

@@ -57,6 +57,7 @@ FeedPlanner::FeedPlanner(SegmentSource& source, const kin::Machine& m, const Fee
   // Room for one segment's look-ahead at least.
   const auto blocks = static_cast<std::size_t>(std::max(0, m.interpolator.lookahead_blocks));
   options_.max_ahead = std::max(options_.max_ahead, blocks + 2);
+  want_ = std::min(want_, options_.max_ahead);
 }
 
 Expected<bool> FeedPlanner::read_ahead(std::size_t count) {
