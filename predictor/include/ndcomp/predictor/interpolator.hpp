@@ -70,7 +70,7 @@ class Interpolator {
   /// last few periods.
   std::pair<std::size_t, std::size_t> segments_between(double t0, double t1);
   [[nodiscard]] const PlanTiming& timing() const { return timing_; }
-  [[nodiscard]] std::size_t held_segments() const { return live_.size(); }
+  [[nodiscard]] std::size_t held_segments() const { return live_.size(); }  ///< planned, held now
 
  private:
   void begin();

@@ -75,7 +75,8 @@ struct Path {
 };
 
 /// Segments in path order, one at a time, so that a long program's path need not be held
-/// whole: the interpolator reads a few thousand segments ahead and forgets those it has run.
+/// whole: the planner reads a few thousand segments ahead, the interpolator forgets those it
+/// has run.
 class SegmentSource {
  public:
   virtual ~SegmentSource() = default;
