@@ -399,15 +399,13 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     // The junction cap at each move's end, planned as the interpolator reads the path (NaN: a
     // move without a segment, or the last one's).
     pred::PathBuilder source(program, *corrected, m);
-    auto cuts = pred::feed_cuts(source, m);
-    if (!cuts) return slowed;
-    source.rewind();
-    pred::FeedPlanner planner(source, m, *cuts);
+    auto planner = pred::repaired_plan(source, m);
+    if (!planner) return slowed;
     std::vector<double> cap(corrected->moves.size(), std::numeric_limits<double>::quiet_NaN());
     pred::PlannedSegment planned;
     std::size_t last = cap.size();
     for (;;) {
-      auto more = planner.next(planned);
+      auto more = planner->next(planned);
       if (!more) return slowed;
       if (!*more) break;
       last = planned.segment.move;

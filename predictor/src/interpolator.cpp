@@ -115,29 +115,35 @@ Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
   }
 }
 
+Expected<FeedPlanner> repaired_plan(SegmentSource& source, const kin::Machine& m, const PlannerOptions& options,
+                                    const std::function<void(int, std::uint32_t)>& progress) {
+  auto cuts = feed_cuts(source, m, progress);
+  if (!cuts) return Error{cuts.error()};
+  source.rewind();
+  return FeedPlanner(source, m, std::move(*cuts), options);
+}
+
 Expected<Plan> plan_feed(Path path, const kin::Machine& m) {
   Plan p;
   {
     PathSegments source(path);
-    auto cuts = feed_cuts(source, m);
-    if (!cuts) return Error{cuts.error()};
-    source.rewind();
-    FeedPlanner planner(source, m, *cuts);
-    p.timing = planner.timing();
-    p.repairs = cuts->passes;
+    auto planner = repaired_plan(source, m);
+    if (!planner) return Error{planner.error()};
+    p.timing = planner->timing();
+    p.repairs = planner->repairs();
     p.profiles.reserve(path.segments.size());
     p.start_time.reserve(path.segments.size());
     p.junction_cap.reserve(path.segments.size());
     PlannedSegment s;
     for (;;) {
-      auto more = planner.next(s);
+      auto more = planner->next(s);
       if (!more) return Error{more.error()};
       if (!*more) break;
       p.profiles.push_back(s.profile);
       p.start_time.push_back(s.start_time);
       p.junction_cap.push_back(s.junction_cap);
     }
-    p.end_time = planner.end_time();
+    p.end_time = planner->end_time();
   }
   p.path = std::move(path);
   return p;

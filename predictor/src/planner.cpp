@@ -50,9 +50,9 @@ PlanTiming plan_timing(const kin::Machine& m) {
   return t;
 }
 
-FeedPlanner::FeedPlanner(SegmentSource& source, const kin::Machine& m, const FeedCuts& cuts,
+FeedPlanner::FeedPlanner(SegmentSource& source, const kin::Machine& m, FeedCuts cuts,
                          const PlannerOptions& options)
-    : source_(source), machine_(m), cuts_(cuts), options_(options), timing_(plan_timing(m)),
+    : source_(source), machine_(m), cuts_(std::move(cuts)), options_(options), timing_(plan_timing(m)),
       want_(std::max<std::size_t>(2, options.first_ahead)) {
   // Room for one segment's look-ahead at least.
   const auto blocks = static_cast<std::size_t>(std::max(0, m.interpolator.lookahead_blocks));
@@ -89,13 +89,11 @@ void FeedPlanner::bound_junctions() {
     if (i + 1 == ahead_.size()) {
       if (!source_done_) return;
       e.cap = 0;  // the end of the path
-      e.cap_known = true;
       continue;
     }
     const Ahead& n = ahead_[i + 1];
     if (is_dwell(e.segment) || is_dwell(n.segment)) {
       e.cap = e.junction_cap = 0;
-      e.cap_known = true;
       continue;
     }
     // Only the slowing down counts: the speed bound is the fastest segment's.
@@ -120,7 +118,6 @@ void FeedPlanner::bound_junctions() {
                                                          l.acceleration, l.jerk});
     e.junction_cap = junction_cap(e.segment, n.segment, machine_, t1, t2) * std::min(e.scale, n.scale);
     e.cap = std::min({e.junction_cap, lookahead, e.limits.velocity, n.limits.velocity});
-    e.cap_known = true;
   }
 }
 
@@ -153,27 +150,21 @@ Expected<bool> FeedPlanner::settle_end_speeds() {
     }
     if (bounded_ > 0) {
       const std::size_t last = bounded_ - 1;
-      double least = 0;  // the lower bound of the next end speed
+      // The pass from rest leaves its lower bounds in end_speed, not yet known.
       for (std::size_t i = last + 1; i-- > 0;) {
-        const double reach = slow_down(i, least);
+        const double reach = slow_down(i, i == last ? 0.0 : ahead_[i + 1].end_speed);
         if (reach >= ahead_[i].cap * (1 + 1e-9)) {
           settle_below(i, ahead_[i].cap);
           // Read four times as far ahead as the pass needed: three quarters of its work is kept.
           want_ = std::clamp(4 * (last + 1 - i), want_, options_.max_ahead);
           return true;
         }
-        least = std::min(ahead_[i].cap, reach);
+        ahead_[i].end_speed = std::min(ahead_[i].cap, reach);
       }
       if (ahead_.size() >= options_.max_ahead) {
         // A stop assumed after the last segment read: the first half is planned with it, the
         // rest waits for more of the path.
-        std::vector<double> lower(bounded_);
-        least = 0;
-        for (std::size_t i = last + 1; i-- > 0;) lower[i] = least = std::min(ahead_[i].cap, slow_down(i, least));
-        for (std::size_t i = 0; i <= last / 2; ++i) {
-          ahead_[i].end_speed = lower[i];
-          ahead_[i].end_speed_known = true;
-        }
+        for (std::size_t i = 0; i <= last / 2; ++i) ahead_[i].end_speed_known = true;
         return true;
       }
     }

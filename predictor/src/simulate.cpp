@@ -22,13 +22,11 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   auto report = [&](std::size_t pass, std::size_t move) {
     if (options.progress) options.progress(pass * moves + move, (passes + 1) * moves);
   };
-  auto cuts = feed_cuts(source, m, [&](int pass, std::uint32_t move) {
+  auto plan = repaired_plan(source, m, {}, [&](int pass, std::uint32_t move) {
     passes = std::max(passes, static_cast<std::size_t>(pass) + 1);
     report(pass, move);
   });
-  if (!cuts) return Error{cuts.error()};
-  source.rewind();
-  FeedPlanner plan(source, m, *cuts);
+  if (!plan) return Error{plan.error()};
   const JointVector start = source.start();
   std::array<std::optional<AxisServo>, kin::kAxisCount> drives;
   for (int k = 0; k < kin::kAxisCount; ++k) {
@@ -38,7 +36,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     if (*p) drives[k].emplace(**p, m.interpolator, start[k], kin::is_rotary(k));
   }
   SimulationSummary summary;
-  summary.feed_repairs = cuts->passes;
+  summary.feed_repairs = plan->repairs();
   kin::TraceSample s;
   auto step = [&](const JointVector& command, std::uint32_t line, bool rapid, std::size_t index) {
     s.t = static_cast<double>(index) * m.interpolator.period_s;
@@ -63,7 +61,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     return true;
   };
   const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
-  Interpolator ip(m, plan);
+  Interpolator ip(m, *plan);
   CommandSample c;
   std::uint32_t line = 0;
   bool rapid = false;

@@ -377,11 +377,9 @@ struct Streamed {
 
 Streamed stream(const test::Resolved& r, const kin::Machine& m, const PlannerOptions& options) {
   CountingSource source(r, m);
-  auto cuts = feed_cuts(source, m);
-  EXPECT_TRUE(cuts) << (cuts ? "" : cuts.error());
-  source.rewind();
-  FeedPlanner planner(source, m, *cuts, options);
-  Interpolator ip(m, planner);
+  auto planner = repaired_plan(source, m, options);
+  EXPECT_TRUE(planner) << (planner ? "" : planner.error());
+  Interpolator ip(m, *planner);
   Streamed out;
   CommandSample c;
   while (ip.next(c)) {
@@ -486,12 +484,10 @@ TEST(Planner, AShortBufferPlansAsIfTheMotionStoppedAfterIt) {
   const Streamed full = stream(r, m, {}), cut = stream(r, m, short_buffer);
   EXPECT_LE(cut.most_ahead, 66u + 1);
   EXPECT_GT(cut.samples.size(), full.samples.size() + 100);  // slower
-  CountingSource source(r, m);
-  auto cuts = feed_cuts(source, m);
-  ASSERT_TRUE(cuts);
-  source.rewind();
-  FeedPlanner planner(source, m, *cuts, short_buffer);
-  Interpolator ip(m, planner);
+  PathBuilder source(r.parsed.program, r.tp(), m);
+  auto planner = repaired_plan(source, m, short_buffer);
+  ASSERT_TRUE(planner);
+  Interpolator ip(m, *planner);
   expect_within_limits(m, ip, "short buffer");
 }
 

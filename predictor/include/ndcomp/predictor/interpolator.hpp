@@ -38,6 +38,12 @@ struct Plan {
 Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
                              const std::function<void(int, std::uint32_t)>& progress = {});
 
+/// The planner of a path with its feed repairs: feed_cuts, then the path planned again from its
+/// start with them.
+Expected<FeedPlanner> repaired_plan(SegmentSource& source, const kin::Machine& m,
+                                    const PlannerOptions& options = {},
+                                    const std::function<void(int, std::uint32_t)>& progress = {});
+
 /// Plans the feed over a path held whole (its repairs included).
 Expected<Plan> plan_feed(Path path, const kin::Machine& m);
 

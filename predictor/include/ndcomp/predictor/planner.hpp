@@ -66,12 +66,13 @@ struct PlannerOptions {
 /// Plans the segments of `source` (read from where it stands) with the limits lowered by `cuts`.
 class FeedPlanner final : public PlanStream {
  public:
-  FeedPlanner(SegmentSource& source, const kin::Machine& m, const FeedCuts& cuts,
+  FeedPlanner(SegmentSource& source, const kin::Machine& m, FeedCuts cuts,
               const PlannerOptions& options = {});
   Expected<bool> next(PlannedSegment& out) override;
   [[nodiscard]] double end_time() const override { return clock_; }
   [[nodiscard]] const PlanTiming& timing() const override { return timing_; }
   [[nodiscard]] const JointVector& start() const override { return source_.start(); }
+  [[nodiscard]] int repairs() const { return cuts_.passes; }  ///< passes of the repair that cut
 
  private:
   struct Ahead {
@@ -80,7 +81,6 @@ class FeedPlanner final : public PlanStream {
     double scale = 1;     ///< the cuts' factor
     double junction_cap = 0;
     double cap = 0;       ///< the end speed's bound by this junction alone (0: it stops)
-    bool cap_known = false;
     double end_speed = 0;
     bool end_speed_known = false;
   };
@@ -89,12 +89,12 @@ class FeedPlanner final : public PlanStream {
   Expected<bool> settle_end_speeds();
   SegmentSource& source_;
   const kin::Machine& machine_;
-  const FeedCuts& cuts_;
+  FeedCuts cuts_;
   PlannerOptions options_;
   PlanTiming timing_;
   std::deque<Ahead> ahead_;
   std::size_t first_ = 0;        ///< path index of ahead_.front()
-  std::size_t bounded_ = 0;      ///< entries of ahead_ with cap_known, from the front
+  std::size_t bounded_ = 0;      ///< entries of ahead_ whose cap is known, from the front
   std::size_t want_ = 0;         ///< entries to read ahead
   bool source_done_ = false;
   double v0_ = 0, clock_ = 0;    ///< speed at the present junction; raw time there
