@@ -21,7 +21,7 @@ Runner add_compensate_command(CLI::App& app) {
     std::string machine = kin::kDefaultMachine;
     std::string output;
     std::string summary;
-    std::string objective = "nd";
+    std::string objective = "part";
     double cap_deg = 2.0;
     bool tip_only = false;
     bool quiet = false;
@@ -40,9 +40,11 @@ Runner add_compensate_command(CLI::App& app) {
       ->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--tolerance", o->settings.tolerance_mm, "Stop once the objective's MAX is below this [mm]")
       ->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--objective", o->objective, "nd: the datum-free error (form); classic: the classical "
-                                               "contouring error, for comparison")
-      ->check(CLI::IsMember({"nd", "classic"}))->capture_default_str();
+  cmd->add_option("--objective", o->objective, "part: the part where it belongs and its form alike (the "
+                                               "larger of the classical and the ND error, each against the "
+                                               "original's); nd: the form alone, the part left where the best "
+                                               "fit puts it; classic: the classical contouring error alone")
+      ->check(CLI::IsMember({"part", "nd", "classic"}))->capture_default_str();
   cmd->add_option("--gain", o->settings.gain, "Share of the measured error moved per iteration")
       ->check(CLI::Range(0.05, 1.5))->capture_default_str();
   cmd->add_option("--cap", o->settings.cap_mm, "Largest total correction of one point's tool tip [mm]")
@@ -71,7 +73,9 @@ Runner add_compensate_command(CLI::App& app) {
     if (!machine) return kExitBadInput;
     auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
-    o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic : comp::Objective::kNd;
+    o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic
+                            : o->objective == "nd"    ? comp::Objective::kNd
+                                                      : comp::Objective::kPart;
     o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
     o->settings.correct_orientation = !o->tip_only;
     const auto c = [&] {
@@ -86,7 +90,8 @@ Runner add_compensate_command(CLI::App& app) {
       report(c.error());
       return kExitBadInput;
     }
-    const std::string text = comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
+    // A program that could not be improved is written back unchanged, byte for byte.
+    const std::string text = c->best == 0 ? loaded->program.source : comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
                              kVersion, machine->name, o->objective, o->tip_only ? " (tool tip only)" : "", o->settings.gain,
                              o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)});
     // The corrected program must read back cleanly; anything else is a defect of ours.
@@ -105,6 +110,7 @@ Runner add_compensate_command(CLI::App& app) {
     j["points"] = c->points;
     j["inserted"] = c->iterations[c->best].inserted;
     j["best"] = c->best;
+    j["unchanged"] = c->unchanged.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(c->unchanged);
     j["iterations"] = nlohmann::ordered_json::array();
     std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
                                     o->program, c->points, c->iterations[c->best].inserted, machine->name, o->objective);
@@ -118,7 +124,7 @@ Runner add_compensate_command(CLI::App& app) {
         table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", k,
                            i.nd_max, i.nd_rms, i.classic_max, i.classic_rms, units::rad_to_deg(i.orientation_max_rad),
                            i.form_error_mm, i.largest_correction_mm, units::rad_to_deg(i.largest_turn_rad), i.inserted,
-                           k == c->best ? "  <- written" : "");
+                           k == c->best ? "  <- written" : i.worse.empty() ? "" : "  worse: " + i.worse);
       }
       j["iterations"].push_back({{"nd_max_mm", i.nd_max},
                                  {"nd_rms_mm", i.nd_rms},
@@ -127,6 +133,9 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"orient_max_deg", units::rad_to_deg(i.orientation_max_rad)},
                                  {"orient_rms_deg", units::rad_to_deg(i.orientation_rms_rad)},
                                  {"form_error_mm", i.form_error_mm},
+                                 {"placement_mm", i.placement_mm},
+                                 {"placement_deg", units::rad_to_deg(i.placement_rad)},
+                                 {"worse", i.worse.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(i.worse)},
                                  {"largest_correction_mm", i.largest_correction_mm},
                                  {"largest_turn_deg", units::rad_to_deg(i.largest_turn_rad)},
                                  {"capped", i.capped},
@@ -135,6 +144,12 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"not_predicted", i.not_predicted.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(i.not_predicted)}});
     }
     table += "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
+    if (!c->unchanged.empty()) table += fmt::format("  the original is written back unchanged: {}\n", c->unchanged);
+    if (const comp::Iteration& b = c->iterations[c->best]; o->objective == "nd" && c->best > 0) {
+      table += fmt::format("  warning: objective nd corrects the form only; the part is left where the best fit "
+                           "puts it: moved up to {:.6f} mm, turned {:.6f} deg\n",
+                           b.placement_mm, units::rad_to_deg(b.placement_rad));
+    }
     if (const comp::Iteration& b = c->iterations[c->best]; b.capped > 0 || b.at_limit > 0) {
       table += fmt::format("  written: {} points held at the cap ({} mm, {} deg), {} held back at an axis limit\n",
                            b.capped, o->settings.cap_mm, o->cap_deg, b.at_limit);

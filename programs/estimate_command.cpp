@@ -41,9 +41,9 @@ Runner add_estimate_command(CLI::App& app) {
                                                  "classical and orientation errors");
   cmd->add_option("trace", o->trace, "Trace CSV: t and the tool-tip columns, or the axis columns "
                                      "('-' for standard input)")->required();
-  cmd->add_option("--program", o->program, "Original NC program: its block end points through "
-                                           "forward kinematics are the ideal path (default: the "
-                                           "trace's command)");
+  cmd->add_option("--program", o->program, "Original NC program: its own geometry (lines and arcs as "
+                                           "the interpolator moves them) is the ideal path (default: "
+                                           "the trace's command)");
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name (for "
                                               "--program and for traces without tool-tip columns)")
       ->capture_default_str();
@@ -104,7 +104,9 @@ Runner add_estimate_command(CLI::App& app) {
         report(path.error());
         return kExitBadInput;
       }
-      pred::ProgrammedPath programmed = pred::programmed_path(*machine, *path);
+      pred::DensifyOptions densify;
+      densify.chord_mm = o->delta_max;
+      pred::ProgrammedPath programmed = pred::programmed_path(*machine, *path, densify);
       ideal = {std::move(programmed.tips), std::move(programmed.axes)};
       breaks = std::move(programmed.breaks);
       const std::vector<std::uint32_t>& rapid_lines = programmed.rapid_lines;
@@ -122,9 +124,7 @@ Runner add_estimate_command(CLI::App& app) {
     } else {
       ideal = *command;
     }
-    est::IdealPathOptions path_options;
-    path_options.delta_max_mm = o->delta_max;
-    const est::IdealPath path(ideal.tips, ideal.axes, path_options, breaks);
+    const est::IdealPath path(ideal.tips, ideal.axes, {}, breaks);
     est::EstimateOptions options;
     options.zone.matching = o->matching == "paper" ? est::Matching::kPaper : est::Matching::kZone;
     options.final_only = o->final_only;

@@ -33,6 +33,44 @@ constexpr int kJunctionRounds = 8;
 constexpr double kAcceptWorse = 1.25;
 constexpr double kTurnDamping = 0.05;  // of the rotary axes' least squares: at most 10x the turn where singular
 
+/// The first measure in which `it` is worse than the original's (beyond the allowance), or empty.
+std::string worse_than(const Iteration& it, const Iteration& original, const NeverWorse& allowed) {
+  const struct {
+    const char* name;
+    double value, before, allowed;
+    const char* unit;
+    double scale;
+  } measures[] = {
+      {"ND MAX", it.nd_max, original.nd_max, original.nd_max + allowed.max_mm, "mm", 1},
+      {"ND RMS", it.nd_rms, original.nd_rms, original.nd_rms * (1 + allowed.rms_share), "mm", 1},
+      {"classical MAX", it.classic_max, original.classic_max, original.classic_max + allowed.max_mm, "mm", 1},
+      {"classical RMS", it.classic_rms, original.classic_rms, original.classic_rms * (1 + allowed.rms_share), "mm", 1},
+      {"orientation MAX", it.orientation_max_rad, original.orientation_max_rad,
+       original.orientation_max_rad + allowed.orientation_rad, "deg", 1 / units::kRadPerDeg},
+  };
+  for (const auto& m : measures) {
+    if (!(m.value <= m.allowed)) {
+      return fmt::format("{} {:.6f} -> {:.6f} {}", m.name, m.before * m.scale, m.value * m.scale, m.unit);
+    }
+  }
+  return {};
+}
+
+/// What the compensation minimises, of one prediction (lower is better); `original` is
+/// iteration 0's.
+double objective_of(Objective objective, const Iteration& it, const Iteration& original) {
+  switch (objective) {
+    case Objective::kNd:
+      return it.nd_max;
+    case Objective::kClassic:
+      return it.classic_max;
+    case Objective::kPart:
+      break;
+  }
+  auto share = [](double value, double before) { return before > 0 ? value / before : value; };
+  return std::max(share(it.classic_max, original.classic_max), share(it.nd_max, original.nd_max));
+}
+
 /// A point of the program that the correction moves: the end of a linear feed move, or a point
 /// inserted inside one (at `fraction` of it). Where the machine stops at a move's end every axis
 /// reaches its command at rest, so that point is met exactly and held (`pinned`).
@@ -120,6 +158,10 @@ bool unsupported_units(const nc::Program& program) {
   return false;
 }
 
+/// Whether the program names axis a anywhere: the corrected program writes no other letter (a
+/// 3-axis program is corrected with X Y Z alone).
+bool programmed_axis(const nc::Toolpath& tp, int a) { return (tp.axes_used >> a & 1) != 0; }
+
 /// Whether a copy of the block before it moves the tool and does nothing else: only axis words,
 /// F, and G codes of motion, plane, units, feed and distance mode, work offset and path
 /// control without a P (an inserted point is written as a copy of its block: an M, S, T, a
@@ -156,6 +198,34 @@ std::vector<std::pair<double, double>> stretches(const est::IdealPath& ideal, co
   return out;
 }
 
+constexpr std::size_t kNoMove = static_cast<std::size_t>(-1);
+
+/// Whether move j can take words of its own: the one move of its block, a line or a rapid (an
+/// arc's start would leave its circle; a block of several moves has one text for all).
+bool writable(const nc::Toolpath& tp, const std::vector<std::uint32_t>& moves_of_block, std::size_t j) {
+  const nc::Move& mv = tp.moves[j];
+  return moves_of_block[mv.block] == 1 && (mv.kind == nc::MoveKind::kLinear || mv.kind == nc::MoveKind::kRapid);
+}
+
+/// Where the words a corrected point at the end of move i writes return to their programmed
+/// values. They carry over to the next move where its block lacks them (a "G01 Y5" after a
+/// corrected "G01 X10 Y3" keeps the corrected X): a feed move next gets them back at once; a
+/// rapid next (a retract) keeps them, so that it leaves the corrected point in its programmed
+/// direction (a retract along Z stays along Z), and the move after it gets them back, where the
+/// tool is clear. kNoMove where the program ends first; nullopt where that move cannot be
+/// written, and the point stays as programmed.
+std::optional<std::size_t> restoring_move(const nc::Toolpath& tp, const std::vector<std::uint32_t>& moves_of_block,
+                                          std::size_t i) {
+  std::size_t j = i + 1;
+  if (j < tp.moves.size() && tp.moves[j].kind == nc::MoveKind::kRapid) {
+    if (!writable(tp, moves_of_block, j)) return std::nullopt;
+    ++j;
+  }
+  if (j >= tp.moves.size()) return kNoMove;
+  if (!writable(tp, moves_of_block, j)) return std::nullopt;
+  return j;
+}
+
 /// The node at `fraction` of a move's segment, on the programmed path at `place`.
 Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, const est::PathPosition& place) {
   Node n;
@@ -169,7 +239,8 @@ Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, con
 
 /// The machine axes of a node's corrected pose: X Y Z for the corrected tool tip, the rotary
 /// axes as programmed or turned; or why the pose is out of reach.
-Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Move& mv, const Node& n) {
+Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
+                                          const Node& n) {
   kin::JointVector target = n.q;
   const bool turned = !n.turn.isZero();
   Vec3 axis = n.pose.axis;
@@ -177,7 +248,11 @@ Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Move&
     // The rotary axes by damped least squares on d(axis)/dq: near a singular pose (the tool
     // along a rotary axis) a small turn would otherwise swing that axis round (a 0.08 deg turn
     // of a vertical tool took C through tens of degrees); there the turn is only partly made.
-    const Eigen::Matrix3d j = kin::jacobian(m, n.q).block<3, 3>(3, 3);
+    // Only the rotary axes the program names turn.
+    Eigen::Matrix3d j = kin::jacobian(m, n.q).block<3, 3>(3, 3);
+    for (int a = kin::kA; a < kin::kAxisCount; ++a) {
+      if (!programmed_axis(tp, a)) j.col(a - kin::kA).setZero();
+    }
     const Vec3 wanted = (n.pose.axis + n.turn).normalized() - n.pose.axis;
     target.tail<3>() += j.transpose() * (j * j.transpose() + kTurnDamping * kTurnDamping * Eigen::Matrix3d::Identity())
                                             .ldlt().solve(wanted);
@@ -188,25 +263,27 @@ Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Move&
     io.check_limits = false;  // the step keeps the axes within their limits
     const auto sol = kin::inverse(m, {n.pose.tip + n.correction, axis}, target, io);
     if (!sol) return Error{sol.error()};
-    target.head<3>() = sol->q.head<3>();  // the rotary axes as programmed, or as turned above
+    for (int a = 0; a < 3; ++a) {
+      if (programmed_axis(tp, a)) target[a] = sol->q[a];  // the rotary axes as programmed, or as turned above
+    }
   }
   return target;
 }
 
-/// Whether the corrected program writes axis a of a node: X Y Z always, a rotary axis of the
-/// machine where the node turns the tool axis or splits its move.
-bool written_axis(const kin::Machine& m, const Node& n, int a) {
-  return a < 3 || (m.has_axis[a] && (n.fraction < 1 || !n.turn.isZero()));
+/// Whether the corrected program writes axis a of a node: a linear axis the program names, a
+/// rotary one it names where the node turns the tool axis or splits its move.
+bool written_axis(const nc::Toolpath& tp, const Node& n, int a) {
+  return programmed_axis(tp, a) && (a < 3 || n.fraction < 1 || !n.turn.isZero());
 }
 
 /// A node's move piece ending at machine axes q, in the move's work coordinates (X Y Z as
-/// programmed under RTCP: the tool tip; the rotary axes where turned or inside a move).
+/// programmed under RTCP: the tool tip), in the axes it writes.
 nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& n, kin::JointVector q) {
   if (mv.tool_length == nc::ToolLength::kRtcp) q.head<3>() = n.pose.tip + n.correction;
   nc::AxisVector end = mv.end;
   const auto& origin = tp.frames[mv.frame].origin;
   for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (k < 3 || !n.turn.isZero() || n.fraction < 1) end[static_cast<std::size_t>(k)] = q[k] - origin[static_cast<std::size_t>(k)];
+    if (written_axis(tp, n, k)) end[static_cast<std::size_t>(k)] = q[k] - origin[static_cast<std::size_t>(k)];
   }
   return end;
 }
@@ -251,6 +328,14 @@ Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples sample
   it.orientation_max_rad = st.orientation_rad.max;
   it.orientation_rms_rad = st.orientation_rad.rms;
   it.form_error_mm = 2 * out.estimate.xi;
+  const est::RigidTransform& placement = out.estimate.m;
+  it.placement_rad = Eigen::AngleAxisd(placement.rotation()).angle();
+  for (std::uint32_t piece = 0; piece < ideal.pieces(); ++piece) {
+    for (const double u : {0.0, ideal.length(piece)}) {
+      const Vec3 p = ideal.point(piece, u);
+      it.placement_mm = std::max(it.placement_mm, (placement.apply(p) - p).norm());
+    }
+  }
   return out;
 }
 
@@ -262,6 +347,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   }
   auto path = pred::build_path(program, tp, m);
   if (!path) return Error{path.error()};
+  // The tool axis is turned only where the program names a rotary axis to turn it with.
+  const bool correct_orientation =
+      options.correct_orientation && (programmed_axis(tp, kin::kA) || programmed_axis(tp, kin::kB) || programmed_axis(tp, kin::kC));
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
   const est::IdealPath ideal = ideal_path(programmed);
   // A program point's place along the ideal path: its own vertex, not the nearest point (a
@@ -281,34 +369,14 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const pred::Segment& g = path->segments[i];
     segment_of[g.move] = i;
     const nc::Move& mv = tp.moves[g.move];
-    if (moves_of_block[mv.block] != 1) continue;
-    // A rapid's end starts the feed run after it: a point of the ideal path too, and a stop.
-    const bool starts_run = g.rapid && i + 1 < path->segments.size() && !path->segments[i + 1].rapid &&
-                            tp.moves[path->segments[i + 1].move].kind == nc::MoveKind::kLinear;
-    if (mv.kind != nc::MoveKind::kLinear && !starts_run) continue;
+    // Feed lines only: a rapid is never corrected (nor is the start of the feed run after it).
+    if (moves_of_block[mv.block] != 1 || g.rapid || mv.kind != nc::MoveKind::kLinear) continue;
+    // Only where the words it writes can return to their programmed values after it (the
+    // demo's retract before a subprogram run twice cannot).
+    if (!restoring_move(tp, moves_of_block, g.move)) continue;
     Node n = node_on(m, g, 1.0, place_of(programmed.ends[i]));
     n.pinned = g.stop_at_end;
     nodes.push_back(n);
-  }
-  // A corrected block's words carry over to the next move where its block lacks them (a
-  // "G01 Y5" after a corrected "G01 X10 Y3" keeps the corrected X): where the next move is no
-  // node's, the words are written there too with their programmed values, so that it moves
-  // as programmed. That needs a block of its own for that move alone, a line or a rapid;
-  // otherwise the node stays as programmed (the demo's retract before a subprogram run twice;
-  // an arc's start, which would no longer lie on its circle).
-  std::vector<std::uint8_t> node_at(tp.moves.size() + 1, 0);
-  for (bool dropped = true; dropped;) {
-    dropped = false;
-    std::fill(node_at.begin(), node_at.end(), 0);
-    for (const Node& n : nodes) node_at[n.move] = 1;
-    std::erase_if(nodes, [&](const Node& n) {
-      const std::size_t j = n.move + 1;
-      if (j >= tp.moves.size() || node_at[j]) return false;
-      const nc::Move& next = tp.moves[j];
-      const bool keeps = moves_of_block[next.block] == 1 && (next.kind == nc::MoveKind::kLinear || next.kind == nc::MoveKind::kRapid);
-      dropped = dropped || !keeps;
-      return !keeps;
-    });
   }
 
   // Blocks of one move only can be split, and only those a copy of which does nothing but move.
@@ -330,12 +398,12 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       double from = 0;
       for (; k < nodes.size() && nodes[k].move == i; ++k) {
         nc::Move mv = tp.moves[i];
-        auto q = corrected_axes(m, mv, nodes[k]);
+        auto q = corrected_axes(m, tp, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
         mv.end = move_end(tp, mv, nodes[k], *q);
         // As the corrected program will read: each written value rounded as it is written.
         for (int a = 0; a < kin::kAxisCount; ++a) {
-          if (!written_axis(m, nodes[k], a)) continue;
+          if (!written_axis(tp, nodes[k], a)) continue;
           double& v = mv.end[static_cast<std::size_t>(a)];
           const emit::NumberStyle style = styles.in_block(mv.block, kin::kAxisLetters[a]);
           v = kin::is_rotary(a) ? emit::written_value(v / units::kRadPerDeg, style) * units::kRadPerDeg
@@ -351,7 +419,18 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         at.push_back(out.moves.size());
         out.moves.push_back(mv);
       }
-      if (from == 0) out.moves.push_back(tp.moves[i]);
+      if (from == 0) {
+        out.moves.push_back(tp.moves[i]);
+        // A rapid after a corrected point keeps the corrected words its block lacks.
+        if (tp.moves[i].kind == nc::MoveKind::kRapid && k > 0 && nodes[k - 1].move + 1 == i) {
+          const nc::Move& corrected = out.moves[at.back()];
+          for (int a = 0; a < kin::kAxisCount; ++a) {
+            if (written_axis(tp, nodes[k - 1], a) && !program.find_word(program.blocks[tp.moves[i].block], kin::kAxisLetters[a])) {
+              out.moves.back().end[static_cast<std::size_t>(a)] = corrected.end[static_cast<std::size_t>(a)];
+            }
+          }
+        }
+      }
     }
     return out;
   };
@@ -364,7 +443,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     if (n.turn.norm() > options.cap_rad) n.turn *= options.cap_rad / n.turn.norm();
     n.at_limit = false;
     for (int halving = 0;; ++halving) {
-      const auto q = corrected_axes(m, tp.moves[n.move], n);
+      const auto q = corrected_axes(m, tp, tp.moves[n.move], n);
       if (q && !m.limit_violation(*q)) break;
       n.at_limit = true;
       if (halving == kLimitHalvings) {
@@ -454,10 +533,13 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       it.inserted += n.fraction < 1 ? 1 : 0;
       it.at_limit += n.at_limit ? 1 : 0;
     }
+    const Iteration& original = out.iterations.empty() ? it : out.iterations.front();
+    it.worse = worse_than(it, original, options.never_worse);
+    const double objective = objective_of(options.objective, it, original);
     out.iterations.push_back(it);
     if (options.progress) options.progress(out.iterations.size() - 1, static_cast<std::size_t>(options.iterations));
-    const double objective = options.objective == Objective::kNd ? it.nd_max : it.classic_max;
-    const bool better = objective < best_objective;
+    // Only a prediction worse in no measure may be written; a step may be taken from any.
+    const bool better = objective < best_objective && it.worse.empty();
     if (better) {
       best_objective = objective;
       out.best = out.iterations.size() - 1;
@@ -485,7 +567,10 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       base_samples = best_samples;
       target = best_target;
     }
-    if (best_objective <= options.tolerance_mm || iteration == options.iterations) break;
+    const Iteration& best_figures = out.iterations[out.best];
+    const double reached_mm = options.objective == Objective::kNd ? best_figures.nd_max
+                                                                   : std::max(best_figures.nd_max, best_figures.classic_max);
+    if (reached_mm <= options.tolerance_mm || iteration == options.iterations) break;
 
     // Each node moves against the error found where the predicted tool passes it: towards
     // M C (ND) or towards C itself (classic).
@@ -499,7 +584,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       const Vec3& reference = reference_tips[std::min(i, reference_tips.size() - 1)];
       return std::pair{ideal.position(dev[i].foot), Vec3(reference - base_samples.actual[i])};
     });
-    const ErrorProfile turns(ideal.runs(), options.correct_orientation ? dev.size() : 0, [&](std::size_t i) {
+    const ErrorProfile turns(ideal.runs(), correct_orientation ? dev.size() : 0, [&](std::size_t i) {
       const est::Foot& f = dev[i].foot;
       return std::pair{ideal.position(f), Vec3(rotation * ideal.axis(f.piece, f.u) - base_samples.actual_axis[i])};
     });
@@ -549,14 +634,14 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         // Not from the errors around it: they are those of the motions into and out of it.
         if (options.objective == Objective::kNd) {
           n.correction = target.apply(n.pose.tip) - n.pose.tip;
-          if (options.correct_orientation) n.turn = rotation * n.pose.axis - n.pose.axis;
+          if (correct_orientation) n.turn = rotation * n.pose.axis - n.pose.axis;
         }
         continue;
       }
       // The tool axis first: its turn moves the table, and with it the tool tip, so the tip's
       // first step waits for the turn's (S-path ND MAX after 8 iterations 0.0048 against 0.0122
       // mm), and the turn takes a share of the tip's gain (0.5: 0.0048 mm; 1: 0.0101 mm).
-      if (!(options.correct_orientation && iteration == 0)) {
+      if (!(correct_orientation && iteration == 0)) {
         n.correction += gain * profile.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
       }
       n.turn += options.turn_gain * gain * turns.smoothed(n.place, options.smoothing_mm, stretch[k].first, stretch[k].second);
@@ -605,7 +690,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     const bool split = n.fraction < 1 || (k > 0 && best[k - 1].move == n.move);
     std::vector<emit::WordValue> values;
     for (int a = 0; a < kin::kAxisCount; ++a) {
-      if (!written_axis(m, n, a)) continue;
+      if (!written_axis(tp, n, a)) continue;
       const double v = corrected.end[static_cast<std::size_t>(a)];
       values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
     }
@@ -614,11 +699,16 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       out.edit.insert_after(mv.block - 1, mv.block, values);
     } else if (!n.correction.isZero() || !n.turn.isZero() || split) {
       for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
-      // The next move, if no node's, as programmed (see node_at above).
-      if (const std::size_t j = n.move + 1; j < tp.moves.size() && !node_at[j]) {
+      // The words back to their programmed values (see restoring_move); a node there writes its
+      // own values over them, after this one.
+      if (const std::size_t j = *restoring_move(tp, moves_of_block, n.move); j != kNoMove) {
         const nc::Move& next = tp.moves[j];
+        auto names = [&](std::size_t move, int a) {
+          return program.find_word(program.blocks[tp.moves[move].block], kin::kAxisLetters[a]) != nullptr;
+        };
         for (int a = 0; a < kin::kAxisCount; ++a) {
-          if (!written_axis(m, n, a) || program.find_word(program.blocks[next.block], kin::kAxisLetters[a])) continue;
+          // Not where the move or the rapid before it names the axis: that sets it as programmed.
+          if (!written_axis(tp, n, a) || names(j, a) || (j > n.move + 1 && names(n.move + 1, a))) continue;
           const double v = next.end[static_cast<std::size_t>(a)];
           out.edit.set(next.block, kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v);
         }
@@ -626,6 +716,21 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     }
   }
   for (const Node& n : best) out.points += n.pinned ? 0 : 1;
+  if (out.best == 0 && out.iterations.size() > 1) {
+    // Why: the measure that held back the prediction the objective liked best.
+    std::size_t k = 1;
+    for (std::size_t i = 2; i < out.iterations.size(); ++i) {
+      if (objective_of(options.objective, out.iterations[i], out.iterations[0]) <
+          objective_of(options.objective, out.iterations[k], out.iterations[0])) {
+        k = i;
+      }
+    }
+    const Iteration& it = out.iterations[k];
+    out.unchanged = it.worse.empty() ? fmt::format("no correction lowered the objective (best: iteration {})", k)
+                                     : fmt::format("every correction is worse in some measure (iteration {}: {})", k,
+                                                   it.not_predicted.empty() ? it.worse : "not predicted");
+    out.points = 0;
+  }
   return out;
 }
 

@@ -1,5 +1,6 @@
 #include "ndcomp/predictor/path.hpp"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -18,6 +19,10 @@ using Measure = Segment::Measure;
 
 constexpr double kStillMm = 1e-9;    // below this a move does not move
 constexpr double kStillRad = 1e-12;
+// The densification of a curved segment: a first split every 10 deg of sweep or turn, then
+// halving, at most 2^20 chords per part (0.6 nm on a 10 deg part of a 1 m radius).
+constexpr double kDensifyStartRad = 0.17453292519943295;
+constexpr int kDensifyDepth = 20;
 
 bool is_arc(const nc::Move& mv) {
   return mv.kind == nc::MoveKind::kArcCw || mv.kind == nc::MoveKind::kArcCcw;
@@ -116,7 +121,53 @@ JointVector axes_at(const kin::Machine& m, const Segment& g, double s) {
   return q;
 }
 
-ProgrammedPath programmed_path(const kin::Machine& m, const Path& path) {
+namespace {
+
+/// Poses of a segment at parameters u in [0, 1] of its length, for its densification.
+struct SegmentPoses {
+  const kin::Machine& m;
+  const Segment& g;
+  [[nodiscard]] kin::ToolPose at(double u) const { return kin::forward(m, axes_at(m, g, u * g.length)); }
+};
+
+/// Whether the chord between poses a and b (at u0, u1) stays within the tolerances of the
+/// segment's own path, judged at its quarter points (the midpoint alone would miss the
+/// direction of a tool axis turned on a great circle, which the chord's meets there).
+bool chord_holds(const SegmentPoses& poses, double u0, double u1, const kin::ToolPose& a,
+                 const kin::ToolPose& b, const DensifyOptions& o) {
+  for (const double w : {0.25, 0.5, 0.75}) {
+    const kin::ToolPose exact = poses.at(u0 + w * (u1 - u0));
+    const Eigen::Vector3d tip = a.tip + w * (b.tip - a.tip);
+    const Eigen::Vector3d axis = (a.axis + w * (b.axis - a.axis)).normalized();
+    if ((exact.tip - tip).norm() > o.chord_mm) return false;
+    if (std::atan2(exact.axis.cross(axis).norm(), exact.axis.dot(axis)) > o.chord_rad) return false;
+  }
+  return true;
+}
+
+/// Adds the poses after a (at u0) up to b (at u1) that keep every chord within the tolerances.
+void densify(const SegmentPoses& poses, double u0, double u1, const kin::ToolPose& a,
+             const kin::ToolPose& b, const DensifyOptions& o, int depth, std::vector<kin::ToolPose>& out) {
+  if (depth >= kDensifyDepth || chord_holds(poses, u0, u1, a, b, o)) {
+    out.push_back(b);
+    return;
+  }
+  const double mid = 0.5 * (u0 + u1);
+  const kin::ToolPose m = poses.at(mid);
+  densify(poses, u0, mid, a, m, o, depth + 1, out);
+  densify(poses, mid, u1, m, b, o, depth + 1, out);
+}
+
+/// Whether a segment's tool tip runs straight and its tool axis stays (then its end alone is
+/// exact): a line under RTCP that does not turn the tool, a line of the linear axes alone.
+bool straight(const Segment& g) {
+  if (g.kind == Kind::kTipLine) return g.turn_rad < kStillRad;
+  return g.kind == Kind::kAxisLine && (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff() < kStillRad;
+}
+
+}  // namespace
+
+ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options) {
   ProgrammedPath out;
   kin::ToolPose last = kin::forward(m, path.start);
   bool in_feed_run = false;
@@ -126,6 +177,7 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path) {
   };
   out.ends.assign(path.segments.size(), ProgrammedPath::kNoPoint);
   std::size_t last_rapid = ProgrammedPath::kNoPoint;
+  std::vector<kin::ToolPose> poses;
   for (std::size_t i = 0; i < path.segments.size(); ++i) {
     const Segment& g = path.segments[i];
     if (g.kind == Kind::kDwell || g.length <= 0) continue;
@@ -142,15 +194,29 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path) {
       add(last);
       in_feed_run = true;
     }
-    const bool arc = g.kind == Kind::kAxisArc || g.kind == Kind::kTipArc;
-    const double turn = g.kind == Kind::kAxisLine ? (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff() : 0.0;
-    const double swept = arc ? std::fabs(g.sweep) : turn;
-    const double step = units::deg_to_rad(arc ? 2.0 : 1.0);
-    const int parts = std::max(1, static_cast<int>(std::ceil(swept / step)));
-    for (int k = 1; k <= parts; ++k) {
-      last = kin::forward(m, axes_at(m, g, g.length * k / parts));  // the last one at q1
-      add(last);
+    const kin::ToolPose end = kin::forward(m, g.q1);
+    poses.clear();
+    if (straight(g)) {
+      poses.push_back(end);
+    } else {
+      // A first split into parts of at most kDensifyStartRad of sweep or turn, so that the
+      // quarter-point test never meets a part that comes back on itself.
+      const bool arc = g.kind == Kind::kAxisArc || g.kind == Kind::kTipArc;
+      const double turn = g.kind == Kind::kTipLine || g.kind == Kind::kTipArc
+                              ? g.turn_rad
+                              : (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff();
+      const double swept = std::max(arc ? std::fabs(g.sweep) : 0.0, turn);
+      const int parts = std::max(1, static_cast<int>(std::ceil(swept / kDensifyStartRad)));
+      const SegmentPoses exact{m, g};
+      kin::ToolPose from = last;
+      for (int k = 1; k <= parts; ++k) {
+        const kin::ToolPose to = k == parts ? end : exact.at(static_cast<double>(k) / parts);
+        densify(exact, static_cast<double>(k - 1) / parts, static_cast<double>(k) / parts, from, to, options, 0, poses);
+        from = to;
+      }
     }
+    for (const kin::ToolPose& pose : poses) add(pose);
+    last = poses.back();
     out.ends[i] = out.tips.size() - 1;
   }
   std::sort(out.rapid_lines.begin(), out.rapid_lines.end());

@@ -1,1 +1,1 @@
-ndcomp_test(compensator_test SOURCES compensate_test.cpp LIBS ndcomp::compensator fmt::fmt)
+ndcomp_test(compensator_test SOURCES compensate_test.cpp programmed_geometry_test.cpp LIBS ndcomp::compensator fmt::fmt)

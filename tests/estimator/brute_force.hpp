@@ -12,6 +12,36 @@
 
 namespace ndcomp::est {
 
+/// Parameters u0 = u_0 < ... < u_n = u1 of a curve, evenly spaced, so fine that the polyline
+/// through the curve's points strays from the curve by at most `chord_mm` (judged at every
+/// chord's midpoint): an ideal path as a program of short lines would give it.
+template <typename F>
+std::vector<double> dense_params(F curve, double u0, double u1, double chord_mm) {
+  for (int n = 64;; n *= 2) {
+    double worst = 0;
+    for (int i = 0; i < n && worst <= chord_mm; ++i) {
+      const double a = u0 + (u1 - u0) * i / n, b = u0 + (u1 - u0) * (i + 1) / n;
+      const Vec3 p = curve(a), q = curve(b), mid = curve(0.5 * (a + b));
+      const Vec3 d = q - p;
+      const double t = std::clamp((mid - p).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      worst = std::max(worst, (p + t * d - mid).norm());
+    }
+    if (worst <= chord_mm) {
+      std::vector<double> u;
+      for (int i = 0; i <= n; ++i) u.push_back(u0 + (u1 - u0) * i / n);
+      return u;
+    }
+  }
+}
+
+/// The curve's points at dense_params.
+template <typename F>
+std::vector<Vec3> dense_points(F curve, double u0, double u1, double chord_mm) {
+  std::vector<Vec3> p;
+  for (const double u : dense_params(curve, u0, u1, chord_mm)) p.push_back(curve(u));
+  return p;
+}
+
 /// Distance from p to the path transformed by m, independently of IdealPath::foot: a scan of
 /// every piece in steps of 0.05 mm (at most 200 000), then golden-section search on every local
 /// minimum of the scan that could hide the nearest point (within one step of the best).

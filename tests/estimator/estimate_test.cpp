@@ -62,8 +62,7 @@ TEST(Estimate, NdErrorAgreesWithAnIndependentRecomputation) {
 
 TEST(Estimate, RigidMotionOfPathAndToolAxisHasNoNdOrOrientationError) {
   std::vector<Vec3> ideal, axes;
-  for (int i = 0; i <= 400; ++i) {
-    const double a = 4 * kPi * i / 400;
+  for (const double a : dense_params(helix, 0, 4 * kPi, 1e-8)) {
     ideal.push_back(helix(a));
     axes.push_back(Vec3(0.2 * std::cos(a), 0.2 * std::sin(a), 1).normalized());
   }
@@ -99,9 +98,7 @@ TEST(Estimate, RigidMotionOfPathAndToolAxisHasNoNdOrOrientationError) {
 TEST(Estimate, KnownZoneOfAHelixWithARadialDeviation) {
   // Two turns; r = 25 + 0.02 sin(5 a): the deviation has no rigid part (no first harmonic, no
   // constant), so xi = 0.02 with the support at the peaks |sin 5a| = 1.
-  std::vector<Vec3> ideal;
-  for (int i = 0; i <= 480; ++i) ideal.push_back(helix(4.4 * kPi * i / 480 - 0.2 * kPi));
-  const IdealPath path(ideal, {});
+  const IdealPath path(dense_points(helix, -0.2 * kPi, 4.2 * kPi, 1e-8), {});
   ToolSamples s;
   std::vector<double> angle;
   for (int i = 0; i <= 4000; ++i) {
@@ -171,12 +168,8 @@ TEST(Estimate, ZoneOfASpatialCurveIsTheBruteForceMinimum) {
 TEST(Estimate, KnownToolAxisDeviationIsTheOrientationError) {
   // The tool tip on the ideal path, the tool axis tilted 0.5 deg sideways (about the normal of
   // the plane of the tangent and the ideal axis).
-  std::vector<Vec3> ideal, axes;
-  for (int i = 0; i <= 200; ++i) {
-    ideal.push_back(spatial(i / 200.0));
-    axes.push_back(Vec3::UnitZ());
-  }
-  const IdealPath path(ideal, axes);
+  const std::vector<Vec3> ideal = dense_points(spatial, 0, 1, 1e-8);
+  const IdealPath path(ideal, std::vector<Vec3>(ideal.size(), Vec3::UnitZ()));
   ToolSamples s;
   const double tilt = 0.5 * kPi / 180;
   for (int i = 0; i <= 1000; ++i) {

@@ -1,5 +1,7 @@
-// The ideal path: spline accuracy against analytic curves, exact foot points, corners.
+// The ideal path: the polyline of the program's own geometry, exact foot points, corners.
 #include "ndcomp/estimator/ideal_path.hpp"
+
+#include "brute_force.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,50 +14,58 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-/// Points of an arc of radius r (z = 0) from 0 to `sweep`, `n` of them.
-std::vector<Vec3> arc(double r, double sweep, int n) {
-  std::vector<Vec3> p;
-  for (int i = 0; i < n; ++i) {
-    const double a = sweep * i / (n - 1);
-    p.emplace_back(r * std::cos(a), r * std::sin(a), 0);
+TEST(IdealPath, ALongLineBeforeShortBlocksStaysStraight) {
+  // A 3-axis ramp as CAM writes it: one long pass, then short blocks climbing (the case in
+  // which a curve through the block end points bulged by 1.4 mm). The path is the lines
+  // themselves: every point of it lies on its own chord, and the long pass stays at z = 0.
+  const std::vector<Vec3> p = {{0, 0, 0},         {64.5, 0, 0},       {65.25, 0, 0.068},
+                               {66, 0, 0.397},    {66.375, 0, 0.609}, {66.75, 0, 0.846}};
+  const IdealPath path(p, {});
+  double off = 0, along = 0;
+  for (std::uint32_t piece = 0; piece < path.pieces(); ++piece) {
+    for (int i = 0; i <= 1000; ++i) {
+      const Vec3 q = path.point(piece, path.length(piece) * i / 1000);
+      double nearest = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k + 1 < p.size(); ++k) {  // distance to the programmed lines
+        const Vec3 d = p[k + 1] - p[k];
+        const double t = std::clamp((q - p[k]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+        nearest = std::min(nearest, (p[k] + t * d - q).norm());
+      }
+      off = std::max(off, nearest);
+      if (q.x() < 64.5) along = std::max(along, std::fabs(q.z()));
+    }
   }
-  return p;
-}
-
-TEST(IdealPath, SplineThroughArcPointsFollowsTheArc) {
-  // 1 um chord sampling of a 20 mm radius: 0.4 mm spacing, as the test pieces are made.
-  const double r = 20, step = std::sqrt(8 * r * 1e-3);
-  const int n = static_cast<int>(1.5 * kPi * r / step) + 1;
-  const IdealPath path(arc(r, 1.5 * kPi, n), {});
-  ASSERT_EQ(path.pieces(), 1u);
-  double worst_inner = 0, worst_end = 0;
-  for (int i = 0; i <= 10000; ++i) {
-    const double u = path.length(0) * i / 10000;
-    const double off = std::fabs(path.point(0, u).norm() - r);
-    (u > 5 && u < path.length(0) - 5 ? worst_inner : worst_end) =
-        std::max(u > 5 && u < path.length(0) - 5 ? worst_inner : worst_end, off);
-  }
-  EXPECT_LT(worst_inner, 2e-8);  // far below the 1 um of the polyline
-  EXPECT_LT(worst_end, 2e-7);    // the end spans (not-a-knot): 0.09 um at 0.4 mm spacing
+  EXPECT_LT(off, 1e-12);
+  EXPECT_EQ(along, 0.0);
+  // A point above the long pass has its foot straight below it.
+  const Foot f = path.foot(Vec3(30, 0.3, 0.4));
+  EXPECT_NEAR(f.distance, 0.5, 1e-12);
+  EXPECT_NEAR((f.point - Vec3(30, 0, 0)).norm(), 0, 1e-12);
 }
 
 TEST(IdealPath, FootPointsOfOffsetPointsAreExact) {
+  // An arc as 0.1 nm chords: feet of points off it within that of the analytic ones.
   const double r = 20;
-  const IdealPath path(arc(r, 1.5 * kPi, 400), {});
+  const auto arc = [&](double a) { return Vec3(r * std::cos(a), r * std::sin(a), 0); };
+  const IdealPath path(dense_points(arc, 0, 1.5 * kPi, 1e-7), {});
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> angle(0.3, 1.5 * kPi - 0.3), offset(-0.5, 0.5);
   for (int i = 0; i < 200; ++i) {
     const double a = angle(rng), dr = offset(rng), dz = offset(rng);
     const Vec3 p((r + dr) * std::cos(a), (r + dr) * std::sin(a), dz);
     const Foot f = path.foot(p);
-    EXPECT_NEAR(f.distance, std::hypot(dr, dz), 1e-7) << i;
-    EXPECT_NEAR(std::atan2(f.point.y(), f.point.x()), std::remainder(a, 2 * kPi), 1e-7) << i;
-    // The foot is a foot: the offset is normal to the tangent there.
-    EXPECT_NEAR(path.tangent(f.piece, f.u).normalized().dot((p - f.point).normalized()), 0, 1e-6);
-    // Starting near the foot gives the same foot.
+    EXPECT_NEAR(f.distance, std::hypot(dr, dz), 2e-7) << i;
+    // Along the arc, within what a chord's normal (turned by up to half a chord's 0.2 mrad
+    // from the radius) does over the offset of 0.5 mm: 2.5 urad.
+    EXPECT_NEAR(std::atan2(f.point.y(), f.point.x()), std::remainder(a, 2 * kPi), 3e-6) << i;
+    // The foot is a foot: the offset is normal to its chord, or the foot is the vertex between
+    // two chords and the offset within their turn (0.2 mrad).
+    EXPECT_LT(std::fabs(path.tangent(f.piece, f.u).dot((p - f.point).normalized())), 2e-4);
+    // Starting near the foot gives the same foot, by walking along the chords.
     Foot near = f;
     near.u = std::max(0.0, f.u - 0.3);
     EXPECT_NEAR(path.foot_near(p, near).distance, f.distance, 1e-12);
+    EXPECT_NEAR(path.follow(p, near).distance, f.distance, 1e-12);
   }
 }
 
@@ -67,7 +77,7 @@ TEST(IdealPath, CornersSplitThePathAndFeetCanFallOnThem) {
   const IdealPath path(p, {});
   ASSERT_EQ(path.pieces(), 2u);
   EXPECT_NEAR(path.length(0), 10, 1e-12);
-  // Straight pieces stay straight (no overshoot of a spline across the corner).
+  // Straight pieces stay straight.
   for (int i = 0; i <= 100; ++i) EXPECT_NEAR(path.point(0, 0.1 * i).y(), 0, 1e-12);
   // Outside the corner the nearest point is the corner itself (the paper's Fig. 11 vertex case).
   const Foot f = path.foot(Vec3(11, -1, 0));

@@ -1,6 +1,8 @@
 // Minimum-zone registration: rigid invariance, known zones, optimality, consistency.
 #include "ndcomp/estimator/zone.hpp"
 
+#include "brute_force.hpp"
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -13,15 +15,11 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-/// A spatial S-like curve (not planar), 400 points.
+/// A spatial S-like curve (not planar), as short lines within 0.1 nm of it.
 Vec3 s_curve(double u) {
   return Vec3(180 * (u - 0.5), 30 * std::sin(2 * kPi * u), 10 * std::sin(kPi * u));
 }
-std::vector<Vec3> s_points(int n = 400) {
-  std::vector<Vec3> p;
-  for (int i = 0; i < n; ++i) p.push_back(s_curve(static_cast<double>(i) / (n - 1)));
-  return p;
-}
+std::vector<Vec3> s_points() { return dense_points(s_curve, 0, 1, 1e-7); }
 
 TEST(MinimumZone, RigidlyMovedPathHasNoFormError) {
   const IdealPath path(s_points(), {});
@@ -51,12 +49,9 @@ TEST(MinimumZone, KnownZoneOfAPlanarCircleWithANormalDeviation) {
   // Ideal: circle r = 20 in z = 0. Actual: r(a) = 20 + 0.05 sin(3 a) on the full turn. The
   // best circle of the ideal's size is the ideal itself (the deviation has no first harmonic),
   // so xi = 0.05 at the end.
-  std::vector<Vec3> ideal;
-  for (int i = 0; i <= 720; ++i) {
-    const double a = 2.2 * kPi * i / 720;  // a little more than a turn: no piece end inside
-    ideal.emplace_back(20 * std::cos(a), 20 * std::sin(a), 0);
-  }
-  const IdealPath path(ideal, {});
+  // A little more than a turn: no piece end inside.
+  const auto circle = [](double a) { return Vec3(20 * std::cos(a), 20 * std::sin(a), 0); };
+  const IdealPath path(dense_points(circle, 0, 2.2 * kPi, 1e-7), {});
   MinimumZone zone(path);
   for (int i = 0; i <= 3600; ++i) {
     const double a = 0.1 + 2 * kPi * i / 3600;

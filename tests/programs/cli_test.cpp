@@ -646,7 +646,7 @@ TEST_F(Cli, JsonSchemasMatchTheirGoldenShapes) {
   const std::vector<std::pair<std::string, std::string>> commands{
       {"check", "check examples/s-path.nc --json"},
       {"check-bad", fmt::format("check '{}' --json", path("bad.nc"))},
-      {"compensate", fmt::format("compensate examples/s-path.nc --iterations 1 -o '{}' --json", path("c.nc"))},
+      {"compensate", fmt::format("compensate examples/s-path.nc --iterations 2 -o '{}' --json", path("c.nc"))},
       {"diff", fmt::format("diff examples/s-path.nc '{}' --machine ab-table --json", path("c.nc"))},
       {"estimate", fmt::format("estimate '{}' --program examples/s-path.nc -o '{}' --json", path("t.csv"), path("e.csv"))},
       {"identify", fmt::format("identify '{}' -o '{}' --starts 1 --fit position_gain --json", path("t.csv"), path("i.toml"))}};
@@ -719,9 +719,10 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
     return out;
   };
   const auto ordered = nlohmann::ordered_json::parse(test::slurp(path("c.json")));
-  EXPECT_EQ(keys(ordered), "program machine objective points inserted best iterations ");
+  EXPECT_EQ(keys(ordered), "program machine objective points inserted best unchanged iterations ");
   EXPECT_EQ(keys(ordered["iterations"][0]), "nd_max_mm nd_rms_mm classic_max_mm classic_rms_mm orient_max_deg orient_rms_deg "
-                                      "form_error_mm largest_correction_mm largest_turn_deg capped at_limit inserted not_predicted ");
+                                      "form_error_mm placement_mm placement_deg worse largest_correction_mm "
+                                      "largest_turn_deg capped at_limit inserted not_predicted ");
   const std::size_t best = j["best"];
   EXPECT_LT(j["iterations"][best]["nd_max_mm"].get<double>(), 0.5 * j["iterations"][0]["nd_max_mm"].get<double>());
   // The corrected program: the header comment, then the original blocks with coordinates changed.

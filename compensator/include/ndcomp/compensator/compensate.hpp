@@ -20,12 +20,27 @@
 namespace ndcomp::comp {
 
 enum class Objective {
-  kNd,       ///< the datum-free error: towards the best-fit placement M C of the ideal path
-  kClassic,  ///< the classical error: towards the ideal path itself
+  /// The part where it belongs and its form alike (the default): steps towards the ideal path
+  /// itself, judged by the larger of the classical and the ND error's MAX, each as a share of
+  /// the original program's.
+  kPart,
+  /// The datum-free error alone (form): towards the best-fit placement M C of the ideal path.
+  /// The part is left where that placement puts it (Iteration::placement).
+  kNd,
+  kClassic,  ///< the classical error alone: towards the ideal path itself
+};
+
+/// How much worse than the original program a written one may be in any measure and still
+/// count as no worse: the predictions' round-off, not a trade of one measure for another.
+struct NeverWorse {
+  double max_mm = 0.001;           ///< ND, classical MAX [mm]
+  double rms_share = 0.01;         ///< ND, classical RMS, as a share of the original's
+  double orientation_rad = 1.7453292519943295e-05;  ///< orientation MAX (0.001 deg)
 };
 
 struct CompensateOptions {
-  Objective objective = Objective::kNd;
+  Objective objective = Objective::kPart;
+  NeverWorse never_worse;
   int iterations = 8;
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
   double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a much worse one)
@@ -52,6 +67,13 @@ struct Iteration {
   double nd_max = 0, nd_rms = 0, classic_max = 0, classic_rms = 0;
   double orientation_max_rad = 0, orientation_rms_rad = 0;
   double form_error_mm = 0;      ///< 2 xi of the whole path
+  /// The best-fit placement M of the ideal path on this prediction: how far the part would be
+  /// moved (largest displacement over the path's points [mm]) and turned [rad] were only its
+  /// form corrected.
+  double placement_mm = 0, placement_rad = 0;
+  /// The first measure in which this prediction is worse than the original's (beyond
+  /// NeverWorse), as a sentence; empty where it is worse in none.
+  std::string worse;
   double largest_correction_mm = 0;
   double largest_turn_rad = 0;   ///< of the tool axis
   std::size_t capped = 0;        ///< points held at the cap
@@ -66,7 +88,9 @@ struct Compensation {
   nc::Toolpath toolpath;             ///< the corrected moves
   emit::ProgramEdit edit;            ///< the corrected words
   std::vector<Iteration> iterations;
-  std::size_t best = 0;              ///< the iteration whose corrections are kept
+  std::size_t best = 0;              ///< the iteration whose corrections are kept (0: none, the original)
+  /// Why the original is written back, where it is (best 0 after corrections were tried).
+  std::string unchanged;
   std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
 };
 

@@ -1,9 +1,10 @@
 #pragma once
-/// The ideal tool-tip path: C2 cubic splines (chord-length parameter, natural ends) through the
-/// ideal tool-tip points, one piece between corners and stops, with the ideal tool axis
-/// interpolated along them; exact foot points (Newton on the curve parameter) found from a
-/// bounding-volume hierarchy (Eigen's KdBVH) over a densification whose chord error is below
-/// `delta_max`.
+/// The ideal tool-tip path: the polyline through the ideal tool-tip points (the program's own
+/// geometry, which the caller densifies where it is curved: pred::programmed_path), cut into
+/// pieces at corners and breaks, with the ideal tool axis interpolated along it; exact foot
+/// points on the polyline, found from a bounding-volume hierarchy (Eigen's KdBVH) over its
+/// chords. Never a curve fitted through the points: a long line followed by short blocks would
+/// bulge (DESIGN.md, estimator).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -20,7 +21,6 @@ using Vec3 = Eigen::Vector3d;
 inline double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 struct IdealPathOptions {
-  double delta_max_mm = 1e-4;     ///< chord error of the densification (0.1 um)
   double corner_angle_rad = 0.1;  ///< a turn sharper than this between chords splits the path
   double same_point_mm = 1e-9;    ///< points closer than this are one point
 };
@@ -28,7 +28,7 @@ struct IdealPathOptions {
 /// Where a point's foot lies on the ideal path.
 struct Foot {
   std::uint32_t piece = 0;
-  double u = 0;         ///< curve parameter (chord length along the piece) [mm]
+  double u = 0;         ///< length along the piece [mm]
   Vec3 point = Vec3::Zero();
   double distance = 0;  ///< from the query point [mm]
 };
@@ -42,21 +42,25 @@ struct PathPosition {
 
 class IdealPath {
  public:
-  /// Points and tool axes (unit) in path order; axes may be empty (then axis() is +z). A new
-  /// piece starts at every corner and at every index in `breaks` (ascending), where the path
-  /// does not run from the point before (a rapid move left out).
+  /// Points and tool axes (unit) in path order; axes may be empty (then axis() is +z). The path
+  /// runs straight from each point to the next; a new piece starts at every corner and at every
+  /// index in `breaks` (ascending), where the path does not run from the point before (a rapid
+  /// move left out).
   IdealPath(const std::vector<Vec3>& points, const std::vector<Vec3>& axes,
             const IdealPathOptions& options = {}, const std::vector<std::size_t>& breaks = {});
 
   [[nodiscard]] std::size_t pieces() const { return pieces_.size(); }
+  [[nodiscard]] std::size_t chords() const { return chords_.size(); }
   [[nodiscard]] double length(std::uint32_t piece) const;
   [[nodiscard]] Vec3 point(std::uint32_t piece, double u) const;
-  [[nodiscard]] Vec3 tangent(std::uint32_t piece, double u) const;  ///< dC/du (unit for chord-length u)
-  [[nodiscard]] Vec3 axis(std::uint32_t piece, double u) const;     ///< unit
-  /// The nearest point of the whole path to p (exact foot on the spline).
+  /// Unit direction of the chord at u (at a point between chords, of the one after it).
+  [[nodiscard]] Vec3 tangent(std::uint32_t piece, double u) const;
+  /// Unit; between two points the direction between theirs, in proportion to the length.
+  [[nodiscard]] Vec3 axis(std::uint32_t piece, double u) const;
+  /// The nearest point of the whole path to p.
   [[nodiscard]] Foot foot(const Vec3& p) const;
-  /// The nearest point on the branch of a previous foot (sequential samples): Newton from it,
-  /// across piece ends.
+  /// The nearest point on the branch of a previous foot (sequential samples): the nearest
+  /// point walked to along the chords from it, across piece ends.
   [[nodiscard]] Foot follow(const Vec3& p, const Foot& previous) const;
   /// The nearest point of the whole path, as foot(p), found faster from a previous foot.
   [[nodiscard]] Foot foot_near(const Vec3& p, const Foot& previous) const;
@@ -70,30 +74,30 @@ class IdealPath {
   /// Bounding sphere of all points (for displacement bounds of small rigid motions).
   [[nodiscard]] const Vec3& center() const { return center_; }
   [[nodiscard]] double radius() const { return radius_; }
+  /// The nearest point of span `span` (between points span and span + 1) of a piece to p.
+  [[nodiscard]] Foot on_span(std::uint32_t piece, std::size_t span, const Vec3& p) const;
 
  private:
   struct Piece {
-    std::vector<double> u;        ///< knots (cumulative chord length)
-    std::vector<Vec3> q, m;       ///< points and second derivatives at the knots
-    std::vector<Vec3> a, am;      ///< tool axes and their second derivatives
+    std::vector<double> u;  ///< cumulative length at each point
+    std::vector<Vec3> q;    ///< the points
+    std::vector<Vec3> a;    ///< their tool axes
   };
-  struct Segment {  ///< a chord of the densification
+  struct Chord {
     std::uint32_t piece, span;
-    double u0, u1;
-    Vec3 p0, p1;
   };
   [[nodiscard]] std::size_t span_of(const Piece& c, double u) const;
-  [[nodiscard]] Foot refine(std::uint32_t piece, double u, const Vec3& p) const;
-  /// The exact foot among the chords within `bound` (plus the chord error) of p.
+  /// The nearest point found walking along a piece's chords from u.
+  [[nodiscard]] Foot walk(std::uint32_t piece, double u, const Vec3& p) const;
+  /// The nearest point among the chords nearer than `bound` to p (none: distance infinite).
   [[nodiscard]] Foot nearest(const Vec3& p, double bound) const;
 
   std::vector<Piece> pieces_;
   std::vector<std::pair<std::uint32_t, double>> vertex_;  ///< (piece, u) of each input point
   std::vector<std::uint32_t> piece_run_;
   std::vector<double> piece_offset_, run_length_;
-  std::vector<Segment> segments_;
-  Eigen::KdBVH<double, 3, int> tree_;  ///< over the segments' boxes
-  double margin_ = 0;   ///< chord distances within this of the nearest may hide the exact foot
+  std::vector<Chord> chords_;
+  Eigen::KdBVH<double, 3, int> tree_;  ///< over the chords' boxes
   Vec3 center_ = Vec3::Zero();
   double radius_ = 0;
 };

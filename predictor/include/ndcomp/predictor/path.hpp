@@ -136,11 +136,20 @@ class PathSegments final : public SegmentSource {
 Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp,
                           const kin::Machine& m);
 
-/// The programmed path as the estimator measures against it: the tool poses (workpiece frame)
-/// of the feed moves in path order, i.e. the CAM points at every block's end, and points inside
-/// arcs (every 2 deg of sweep) and inside moves whose axes are interpolated while the tool
-/// turns (every 1 deg), where the programmed tip does not run straight between block ends.
-/// Rapid moves are left out: a run of feed moves starts where the rapid before it ended.
+/// Tolerances of the programmed path's densification: how far a chord between two of its
+/// points may stray from the segment's own geometry.
+struct DensifyOptions {
+  double chord_mm = 1e-4;   ///< of the tool tip (0.1 um, DESIGN.md)
+  double chord_rad = 1e-6;  ///< of the tool axis (0.00006 deg; orientations are written to 0.0001 deg)
+};
+
+/// The programmed path as the estimator measures against it: the program's own geometry, as
+/// the interpolator moves it with perfect drives (est::IdealPath runs straight between its
+/// points). The tool poses (workpiece frame) of the feed moves in path order: every block's
+/// end, and inside arcs and moves whose tip or tool axis is not straight (an axis-space move
+/// that turns the tool, a line under RTCP that turns it) as many points as keep every chord
+/// within `DensifyOptions`. Rapid moves are left out: a run of feed moves starts where the
+/// rapid before it ended.
 struct ProgrammedPath {
   std::vector<Eigen::Vector3d> tips, axes;
   std::vector<std::size_t> breaks;           ///< indices where a run of feed moves starts
@@ -150,7 +159,7 @@ struct ProgrammedPath {
   static constexpr std::size_t kNoPoint = static_cast<std::size_t>(-1);
   std::vector<std::uint32_t> rapid_lines;    ///< source lines of the rapid moves, ascending
 };
-ProgrammedPath programmed_path(const kin::Machine& m, const Path& path);
+ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options = {});
 
 /// Machine axes at a move's end: work coordinates plus the frame's origin; under RTCP the
 /// programmed X Y Z is the tool tip, so the linear axes come from inverse kinematics.

@@ -1,0 +1,136 @@
+// The ideal path is the program's own geometry (issue 17): with the interpolator's smoothing
+// filters off and perfect drives, a program's predicted tool lies on its ideal path; a 3-axis
+// ramp is neither bulged nor "corrected" into the part; the written program is never worse.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/estimator/ideal_path.hpp"
+#include "ndcomp/predictor/path.hpp"
+#include "ndcomp/predictor/simulate.hpp"
+#include "test_support.hpp"
+
+namespace ndcomp::comp {
+namespace {
+
+/// The machine with its smoothing filters off (one period each: the command is the plan).
+kin::Machine unfiltered(const char* name) {
+  kin::Machine m = *kin::load_machine(name).machine;
+  m.interpolator.acceleration_filter_s = m.interpolator.period_s;
+  m.interpolator.jerk_filter_s = m.interpolator.period_s;
+  return m;
+}
+
+/// The farthest a feed sample's command tool tip lies from the program's ideal path [mm], and
+/// its tool axis from the ideal one there [rad]; the samples counted.
+struct OffPath {
+  double tip_mm = 0, axis_rad = 0;
+  std::size_t samples = 0;
+};
+OffPath command_off_path(const test::Resolved& r, const kin::Machine& m) {
+  const auto path = pred::build_path(r.parsed.program, r.tp(), m);
+  EXPECT_TRUE(path) << path.error();
+  pred::DensifyOptions fine;
+  fine.chord_mm = 1e-7;  // the chords' own error well below the 1e-6 mm asked
+  const pred::ProgrammedPath programmed = pred::programmed_path(m, *path, fine);
+  const est::IdealPath ideal(programmed.tips, programmed.axes, {}, programmed.breaks);
+  OffPath off;
+  const auto summary = pred::simulate(r.parsed.program, r.tp(), m, [&](const kin::TraceSample& s) {
+    if (s.rapid) return;
+    const est::Foot f = ideal.foot(s.command_pose.tip);
+    off.tip_mm = std::max(off.tip_mm, f.distance);
+    off.axis_rad = std::max(off.axis_rad, est::angle_between(ideal.axis(f.piece, f.u), s.command_pose.axis));
+    ++off.samples;
+  });
+  EXPECT_TRUE(summary) << summary.error();
+  return off;
+}
+
+TEST(ProgrammedGeometry, TheUnfilteredCommandOfEveryProgramLiesOnItsIdealPath) {
+  struct Case {
+    std::filesystem::path file;
+    const char* machine;
+  };
+  const auto examples = std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples";
+  std::vector<Case> cases = {{examples / "s-path.nc", "ab-table"},
+                             {examples / "s-path-rtcp.nc", "ab-table"},
+                             {examples / "butterfly.nc", "ab-table"},
+                             {examples / "butterfly-rtcp.nc", "ab-table"},
+                             {examples / "five_axis_demo.nc", "ab-table"}};
+  // Corpus programs of lines and arcs in several planes, and a five-axis one (skipped without
+  // the corpus).
+  for (const char* name : {"linuxcnc-nc_files/arcspiral.ngc",
+                           "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
+                           "xyzac_switchkins_test_2.ngc"}) {
+    const auto file = test::corpus_dir() / name;
+    if (std::filesystem::exists(file)) cases.push_back({file, std::string(name).find("xyzac") != std::string::npos ? "ac-table" : "ab-table"});
+  }
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.file.string());
+    const test::Resolved r = test::run(test::slurp(c.file), {}, c.file.string());
+    ASSERT_TRUE(r.ok()) << r.messages();
+    const OffPath off = command_off_path(r, unfiltered(c.machine));
+    fmt::print("[ geometry ] {}: {} samples, tip {:.2e} mm, axis {:.2e} rad off the ideal path\n",
+               c.file.filename().string(), off.samples, off.tip_mm, off.axis_rad);
+    EXPECT_GT(off.samples, 100u);
+    EXPECT_LT(off.tip_mm, 1e-6);
+    // Where the table turns under a tool tip that stands still (the demo's "G1 C90"), the path
+    // holds one tool axis for that point: there the axis may be off by what the next
+    // sample's turn is (measured 1.6e-5 rad); elsewhere within the chords' 1e-6 rad.
+    EXPECT_LT(off.axis_rad, c.machine == std::string("ac-table") ? 3e-5 : 2e-6);
+  }
+}
+
+/// A 3-axis ramp as CAM writes it (the case of issue 17): a long pass at F600, then short blocks
+/// climbing out, a retract and a return.
+constexpr const char* kRamp =
+    "G21 G90 G94 G17\nG00 X0 Y0 Z5\nG01 Z0 F600\nG01 X64.5\nG01 X65.25 Z0.068\nG01 X66 Z0.397\n"
+    "G01 X66.375 Z0.609\nG01 X66.75 Z0.846\nG01 X67.125 Z1.1\nG00 Z5\nG00 X0 Y0\nM30\n";
+
+TEST(ProgrammedGeometry, ARampIsCorrectedWithItsOwnLettersAndNeverWorse) {
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const test::Resolved original = test::run(kRamp);
+  ASSERT_TRUE(original.ok()) << original.messages();
+  const auto c = compensate(original.parsed.program, original.tp(), m);
+  ASSERT_TRUE(c) << c.error();
+  const Iteration& before = c->iterations.front();
+  const Iteration& after = c->iterations[c->best];
+  fmt::print("[ geometry ] ramp: classical MAX {:.6f} -> {:.6f} mm, ND MAX {:.6f} -> {:.6f} mm, iteration {}\n",
+             before.classic_max, after.classic_max, before.nd_max, after.nd_max, c->best);
+  // The original's error is the servo's few micrometres, not a bulge of a curve through the
+  // block ends (1.4 mm before).
+  EXPECT_LT(before.classic_max, 0.02);
+  EXPECT_LE(after.classic_max, before.classic_max + 1e-3);
+  EXPECT_LE(after.nd_max, before.nd_max + 1e-3);
+  EXPECT_LE(after.classic_rms, 1.01 * before.classic_rms);
+  EXPECT_LE(after.nd_rms, 1.01 * before.nd_rms);
+  EXPECT_TRUE(after.worse.empty()) << after.worse;
+  // No letter the program never used, and the rapids as programmed.
+  const std::string text = corrected_text(original.parsed.program, *c);
+  for (const char letter : {'A', 'B', 'C'}) EXPECT_EQ(text.find(letter), std::string::npos) << text;
+  EXPECT_NE(text.find("\nG00 Z5\nG00 X0 Y0\n"), std::string::npos) << text;
+}
+
+TEST(ProgrammedGeometry, AProgramThatCannotBeImprovedIsWrittenBackUnchanged) {
+  // Allowing nothing worse at all (no round-off either) on the five-axis demo, whose corrections
+  // turn the tool axis further off somewhere: no iteration qualifies, and the reason is given.
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  const auto file = std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "five_axis_demo.nc";
+  const test::Resolved original = test::run(test::slurp(file));
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.iterations = 3;
+  options.never_worse = {0, 0, 0};
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  for (const Iteration& it : c->iterations) fmt::print("[ geometry ] demo: {}\n", it.worse.empty() ? "-" : it.worse);
+  EXPECT_EQ(c->best, 0u);
+  EXPECT_NE(c->unchanged.find("worse"), std::string::npos) << c->unchanged;
+  EXPECT_EQ(c->points, 0u);
+  EXPECT_EQ(corrected_text(original.parsed.program, *c, {}), original.parsed.program.source);
+}
+
+}  // namespace
+}  // namespace ndcomp::comp
