@@ -1,6 +1,6 @@
 #!/bin/sh
 # The paper's Table 2 with ndcomp's numbers: the shipped S-path and butterfly on the default
-# machine, uncompensated and compensated (objective nd, and objective classic for comparison),
+# machine, uncompensated and compensated (objective part, the default; nd and classic for comparison),
 # each corrected program predicted by `simulate` and measured by `estimate --final` against the
 # ORIGINAL program. Usage: bench/table2.sh [build-dir] [compensate options...]
 set -eu
@@ -22,7 +22,7 @@ for piece in s-path butterfly; do
   set -- $(measure "$original" "$original")
   before_max=$1 before_rms=$2
   printf '| %s | none | %.4f | %.4f | | | %.4f | %.4f | %.3f | %.4f | |\n' "$piece" "$1" "$2" "$3" "$4" "$5" "$6"
-  for objective in nd classic; do
+  for objective in part nd classic; do
     start=$(date +%s.%N)
     "$ndcomp" compensate "$original" --objective "$objective" -o "$dir/c.nc" --summary "$dir/c.json" >/dev/null
     end=$(date +%s.%N)
