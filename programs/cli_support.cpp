@@ -29,7 +29,14 @@ nc::ResolveOptions ReadOptions::resolve_options() const {
     o.arc_radius_tolerance_inch = *arc_tolerance_mm / units::kMmPerInch;
   }
   o.max_errors = max_errors;
+  o.kinematic_codes = kinematic_codes;
   return o;
+}
+
+void ReadOptions::use_dialect(const kin::Machine& m) {
+  kinematic_codes = nc::kLinuxCncKinematicCodes;
+  for (const int code : m.dialect.rtcp_on) kinematic_codes.push_back({code, true});
+  for (const int code : m.dialect.rtcp_off) kinematic_codes.push_back({code, false});
 }
 
 void report(const std::string& message) { std::cerr << message << '\n'; }

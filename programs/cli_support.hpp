@@ -31,7 +31,12 @@ struct ReadOptions {
   std::optional<double> arc_tolerance_mm;  ///< replaces the G21 and G20 defaults
   std::size_t max_errors = 20;
 
+  /// The machine's own kinematic M codes (its `[dialect]` table), after LinuxCNC's.
+  std::vector<nc::KinematicCode> kinematic_codes = nc::kLinuxCncKinematicCodes;
+
   void add_to(CLI::App& app);
+  /// Reads programs in the dialect of machine m from now on.
+  void use_dialect(const kin::Machine& m);
   [[nodiscard]] nc::ResolveOptions resolve_options() const;
 };
 

@@ -71,6 +71,7 @@ Runner add_compensate_command(CLI::App& app) {
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
+    o->read.use_dialect(*machine);
     auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic

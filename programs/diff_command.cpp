@@ -34,16 +34,17 @@ Runner add_diff_command(CLI::App& app) {
                   "(a machine file or a shipped machine's name)");
   o->read.add_to(*cmd);
   return [o]() {
-    auto a = load_program(o->a, o->read, nullptr, o->quiet);
-    auto b = load_program(o->b, o->read, nullptr, o->quiet);
-    if (!a || !b) return kExitBadInput;
     emit::ToolPoseOf tool_pose;
     std::optional<kin::Machine> machine;
     if (!o->machine.empty()) {
       machine = load_machine_or_report(o->machine);
       if (!machine) return kExitBadInput;
+      o->read.use_dialect(*machine);
       tool_pose = report::tool_pose_of(*machine);
     }
+    auto a = load_program(o->a, o->read, nullptr, o->quiet);
+    auto b = load_program(o->b, o->read, nullptr, o->quiet);
+    if (!a || !b) return kExitBadInput;
     const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath, tool_pose);
     if (o->json) {
       std::cout << emit::diff_json(a->program, b->program, d).dump(2) << '\n';

@@ -42,6 +42,7 @@ Runner add_report_command(CLI::App& app) {
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
+    o->read.use_dialect(*machine);
     auto original = load_program(o->original, o->read, nullptr, o->quiet);
     auto compensated = load_program(o->compensated, o->read, nullptr, o->quiet);
     if (!original || !compensated) return kExitBadInput;

@@ -1,6 +1,8 @@
 // Forward kinematics, its Jacobian and inverse kinematics, all from the chains of a Machine.
 #include "ndcomp/kinematics/kinematics.hpp"
 
+#include <Eigen/QR>
+
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
@@ -172,6 +174,13 @@ ToolPose forward(const Machine& m, const JointVector& q) {
   ToolPose p;
   forward_t<double>(m, q, p.tip, p.axis);
   return p;
+}
+
+JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip) {
+  const Eigen::Matrix3d j = jacobian(m, q).topLeftCorner<3, 3>();  // zero columns: axes it lacks
+  const Eigen::Vector3d offset = tip - forward(m, q).tip;
+  q.head<3>() += j.completeOrthogonalDecomposition().solve(offset);
+  return q;
 }
 
 Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVector& q) {

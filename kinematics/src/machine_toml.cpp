@@ -45,7 +45,7 @@ class Reader {
     Machine m;
     m.file = file_;
     allow_keys(root, "", {"name", "description", "tool_length", "workpiece_chain", "tool_chain",
-                          "axes", "interpolator"});
+                          "axes", "interpolator", "dialect"});
     m.name = string(root, "name", "", true).value_or("");
     m.description = string(root, "description", "", false).value_or("");
     m.tool_length_mm = number(root, "tool_length", "", "mm", Check::kNonNegative).value_or(0);
@@ -54,6 +54,7 @@ class Reader {
     m.tool_chain = chain(root, "tool_chain", m, driven_at);
     axes(root, m, driven_at);
     interpolator(root, m);
+    dialect(root, m);
     if (d_.has_errors()) return std::nullopt;
     m.rotary = rotary_product(m);
     return m;
@@ -377,6 +378,49 @@ class Reader {
                                       "from 1 to 100000, got {}", describe(*la)));
       } else {
         s.lookahead_blocks = static_cast<int>(*v);
+      }
+    }
+  }
+
+  /// `[dialect]`: `rtcp_on = ["M128"]`, `rtcp_off = ["M129"]`. The standard's M codes (M0-M9,
+  /// M30, M48, M49, M60, M98, M99) keep their meaning and cannot be mapped; a code in both lists
+  /// is an error.
+  void dialect(const toml::table& root, Machine& m) {
+    const toml::node* n = root.get("dialect");
+    if (!n) return;
+    const toml::table* t = n->as_table();
+    if (!t) {
+      error(where(*n), "dialect: must be a table");
+      return;
+    }
+    allow_keys(*t, "dialect.", {"rtcp_on", "rtcp_off"});
+    for (auto [key, codes] : {std::pair{"rtcp_on", &m.dialect.rtcp_on}, std::pair{"rtcp_off", &m.dialect.rtcp_off}}) {
+      const toml::node* list = t->get(key);
+      if (!list) continue;
+      const toml::array* a = list->as_array();
+      if (!a) {
+        error(where(*list), fmt::format("dialect.{}: must be a list of M codes (\"M128\"), got {}", key, describe(*list)));
+        continue;
+      }
+      for (const toml::node& item : *a) {
+        const auto text = item.value<std::string>();
+        int code = -1;
+        if (text && text->size() > 1 && (text->front() == 'M' || text->front() == 'm') &&
+            text->find_first_not_of("0123456789", 1) == std::string::npos && text->size() <= 6) {
+          code = std::stoi(text->substr(1));
+        }
+        if (code < 0) {
+          error(where(item), fmt::format("dialect.{}: {} is not an M code such as \"M128\"", key, describe(item)));
+        } else if (code <= 9 || code == 30 || code == 48 || code == 49 || code == 60 || code == 98 || code == 99) {
+          error(where(item), fmt::format("dialect.{}: M{} is a standard code and keeps its meaning", key, code));
+        } else {
+          codes->push_back(code);
+        }
+      }
+    }
+    for (const int on : m.dialect.rtcp_on) {
+      if (std::find(m.dialect.rtcp_off.begin(), m.dialect.rtcp_off.end(), on) != m.dialect.rtcp_off.end()) {
+        error(where(*t), fmt::format("dialect: M{} is in both rtcp_on and rtcp_off", on));
       }
     }
   }

@@ -105,6 +105,13 @@ std::string g_name(int code10) {
 
 // M codes whose meaning ndcomp knows; every other M is a machine function that waits.
 enum class MGroup { kStop, kToolChange, kSpindle, kCoolant, kOverride, kSubprogram, kOther };
+
+/// M codes of the standard and of LinuxCNC that move nothing ndcomp predicts, but that are
+/// known (feed and spindle overrides, digital and analogue outputs, waits, modal state): taken
+/// as machine functions that stop the motion, without a warning.
+bool known_machine_function(int m) {
+  return (m >= 50 && m <= 53) || (m >= 61 && m <= 73);
+}
 MGroup classify_m(int m) {
   switch (m) {
     case 0: case 1: case 2: case 30: case 60: return MGroup::kStop;
@@ -537,6 +544,18 @@ class Resolver {
     }
     for (const Located& m : w_.m) {
       if (classify_m(m.code) != MGroup::kSubprogram) stops = true;  // waits for completion
+      if (known_machine_function(m.code)) {
+        for (char c : {'P', 'Q', 'L'}) use(c);  // LinuxCNC's outputs and waits (M62-M68) take them
+      }
+      if (classify_m(m.code) != MGroup::kOther || known_machine_function(m.code)) continue;
+      if (const KinematicCode* k = kinematic_code(m.code)) {
+        kinematics_rtcp_ = k->rtcp;
+      } else {
+        d_.warning(p_.location(b, m.offset),
+                   fmt::format("M{} is not a code of this dialect: taken as a machine function that stops "
+                               "the motion, the kinematic mode unchanged (a machine file's [dialect] table "
+                               "maps RTCP codes)", m.code));
+      }
     }
 
     if (non_modal.size() == 1 && (non_modal[0].code == 40)) {
@@ -1048,7 +1067,7 @@ class Resolver {
     mv.plane = plane_;
     mv.feed_mode = feed_mode_;
     mv.feed = kind == MoveKind::kRapid ? 0.0 : feed_;
-    mv.tool_length = tool_length_;
+    mv.tool_length = kinematics_rtcp_ ? ToolLength::kRtcp : tool_length_;
     mv.frame = current_frame();
     if (tp_.moves.empty()) tp_.start = pos_;
     if (exact_stop_) mv.flags |= kExactStop;
@@ -1092,7 +1111,14 @@ class Resolver {
   int cycle_ = 0;  // active canned cycle (G code x 10), 0 for none
   bool retract_to_r_ = false;  // G99
   std::optional<double> cycle_r_, cycle_bottom_, cycle_q_, cycle_dwell_s_;  // [mm], [s]
-  ToolLength tool_length_ = ToolLength::kOff;
+  ToolLength tool_length_ = ToolLength::kOff;  // G43 G43.4 G49
+  bool kinematics_rtcp_ = false;                // the dialect's kinematic M codes (M428 M429)
+
+  const KinematicCode* kinematic_code(int m) const {
+    const KinematicCode* found = nullptr;
+    for (const KinematicCode& k : o_.kinematic_codes) found = k.m == m ? &k : found;
+    return found;
+  }
   int length_offset_ = 0;
   int tool_ = 0;
   int next_tool_ = 0;

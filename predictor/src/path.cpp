@@ -28,12 +28,6 @@ bool is_arc(const nc::Move& mv) {
   return mv.kind == nc::MoveKind::kArcCw || mv.kind == nc::MoveKind::kArcCcw;
 }
 
-Eigen::Vector3d slerp(const Segment& g, double u) {
-  if (g.turn_rad < 1e-12) return g.w0;
-  const double s = std::sin(g.turn_rad);
-  return (std::sin((1 - u) * g.turn_rad) * g.w0 + std::sin(u * g.turn_rad) * g.w1) / s;
-}
-
 /// Point of the arc (or spiral, or helix in the normal coordinate) at u in [0, 1].
 void arc_point(const Segment& g, double u, double& a, double& b) {
   const double theta = g.theta0 + g.sweep * u;
@@ -57,8 +51,6 @@ Eigen::Vector3d direction(const Segment& g, bool at_end) {
   if (is_tip(g) && g.measure == Measure::kLength) {
     const double u = at_end ? 1.0 : 0.0, h = 1e-6;
     d = tip_at(g, std::min(1.0, u + h)) - tip_at(g, std::max(0.0, u - h));
-  } else if (is_tip(g)) {
-    d = g.w1 - g.w0;
   } else {
     d = g.measure == Measure::kAngle ? Eigen::Vector3d(t.tail<3>()) : Eigen::Vector3d(t.head<3>());
   }
@@ -110,13 +102,8 @@ JointVector axes_at(const kin::Machine& m, const Segment& g, double s) {
       arc_point(g, u, q[g.first], q[g.second]);
       return q;
     case Kind::kTipLine:
-    case Kind::kTipArc: {
-      const kin::ToolPose pose{tip_at(g, u), slerp(g, u)};
-      kin::InverseOptions o;
-      o.check_limits = false;  // build_path checked the limits along the segment
-      const auto sol = kin::inverse(m, pose, q, o);
-      return sol ? sol->q : q;
-    }
+    case Kind::kTipArc:
+      return kin::with_tip(m, q, tip_at(g, u));  // the rotary axes linear, as q has them
   }
   return q;
 }
@@ -131,8 +118,8 @@ struct SegmentPoses {
 };
 
 /// Whether the chord between poses a and b (at u0, u1) stays within the tolerances of the
-/// segment's own path, judged at its quarter points (the midpoint alone would miss the
-/// direction of a tool axis turned on a great circle, which the chord's meets there).
+/// segment's own path, judged at its quarter points (the midpoint alone would miss a deviation
+/// symmetric about it).
 bool chord_holds(const SegmentPoses& poses, double u0, double u1, const kin::ToolPose& a,
                  const kin::ToolPose& b, const DensifyOptions& o) {
   for (const double w : {0.25, 0.5, 0.75}) {
@@ -161,8 +148,8 @@ void densify(const SegmentPoses& poses, double u0, double u1, const kin::ToolPos
 /// Whether a segment's tool tip runs straight and its tool axis stays (then its end alone is
 /// exact): a line under RTCP that does not turn the tool, a line of the linear axes alone.
 bool straight(const Segment& g) {
-  if (g.kind == Kind::kTipLine) return g.turn_rad < kStillRad;
-  return g.kind == Kind::kAxisLine && (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff() < kStillRad;
+  return (g.kind == Kind::kTipLine || g.kind == Kind::kAxisLine) &&
+         (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff() < kStillRad;
 }
 
 }  // namespace
@@ -202,9 +189,7 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const De
       // A first split into parts of at most kDensifyStartRad of sweep or turn, so that the
       // quarter-point test never meets a part that comes back on itself.
       const bool arc = g.kind == Kind::kAxisArc || g.kind == Kind::kTipArc;
-      const double turn = g.kind == Kind::kTipLine || g.kind == Kind::kTipArc
-                              ? g.turn_rad
-                              : (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff();
+      const double turn = (g.q1 - g.q0).tail<3>().cwiseAbs().maxCoeff();
       const double swept = std::max(arc ? std::fabs(g.sweep) : 0.0, turn);
       const int parts = std::max(1, static_cast<int>(std::ceil(swept / kDensifyStartRad)));
       const SegmentPoses exact{m, g};
@@ -333,13 +318,6 @@ Expected<bool> PathBuilder::read() {
       g.kind = is_arc(mv) ? Kind::kTipArc : Kind::kTipLine;
       g.p0 = a.tip;
       g.p1 = b.tip;
-      g.w0 = a.axis;
-      g.w1 = b.axis;
-      g.turn_rad = std::acos(std::clamp(a.axis.dot(b.axis), -1.0, 1.0));
-      if (g.turn_rad > std::numbers::pi - 1e-6) {
-        return Error{fmt::format("{}: the tool axis turns by 180 deg within one block, its path "
-                                 "is undetermined", where(mv))};
-      }
     } else {
       g.kind = is_arc(mv) && !g.rapid ? Kind::kAxisArc : Kind::kAxisLine;
     }
@@ -371,9 +349,9 @@ Expected<bool> PathBuilder::read() {
     } else if (tip_length >= kStillMm) {
       g.measure = Measure::kLength;
       g.length = tip_length;
-    } else if ((tip ? g.turn_rad : rotary) >= kStillRad) {
+    } else if (rotary >= kStillRad) {
       g.measure = Measure::kAngle;
-      g.length = tip ? g.turn_rad : rotary;
+      g.length = rotary;
     } else {
       continue;  // nothing moves
     }
@@ -395,7 +373,7 @@ Expected<bool> PathBuilder::read() {
       d_max = g.tangent0.cwiseAbs();
     } else {
       const int n = 4 + static_cast<int>(std::ceil(std::fabs(g.sweep) / (std::numbers::pi / 8) +
-                                                   g.turn_rad / (std::numbers::pi / 16)));
+                                                   rotary / (std::numbers::pi / 16)));
       const double eps = std::max(1e-6, 1e-3 * g.length);
       for (int j = 0; j <= n; ++j) {
         const double s = g.length * j / n;

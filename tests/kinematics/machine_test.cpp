@@ -141,5 +141,20 @@ TEST(Machine, MissingFileIsAnError) {
   EXPECT_EQ(r.diagnostics[0].format(), "/no/such/machine.toml: error: cannot open: No such file or directory");
 }
 
+
+TEST(Machine, DialectTableMapsRtcpCodes) {
+  std::string text;
+  for (const auto& [name, t] : builtin_machines()) {
+    if (name == kDefaultMachine) text = t;
+  }
+  const MachineResult plain = parse_machine("m.toml", text);
+  ASSERT_TRUE(plain.machine);
+  EXPECT_TRUE(plain.machine->dialect.rtcp_on.empty());
+  const MachineResult r = parse_machine("m.toml", text + "\n[dialect]\nrtcp_on = [\"M128\"]\nrtcp_off = [\"m129\", \"M5000\"]\n");
+  ASSERT_TRUE(r.machine) << r.diagnostics[0].format();
+  EXPECT_EQ(r.machine->dialect.rtcp_on, std::vector<int>{128});
+  EXPECT_EQ(r.machine->dialect.rtcp_off, (std::vector<int>{129, 5000}));
+}
+
 }  // namespace
 }  // namespace ndcomp::kin

@@ -304,5 +304,43 @@ TEST(Resolve, BlocksAfterProgramEndAreNotExecuted) {
   EXPECT_EQ(r.tp().moves.size(), 1u);
 }
 
+
+TEST(Resolve, LinuxCncSwitchableKinematicsAreRtcpOnAndOff) {
+  // M428 (LinuxCNC's tool-tip kinematics, as its five-axis sims remap it) and M429 (identity,
+  // the mode at start); G43.4/G49 as before; a mode is never guessed from another code.
+  const test::Resolved r = test::run("G21 G90 G94\nG0 X0 Y0 Z5\nG1 Z0 F100\nM428\nG1 X10 C90\nM429\nG1 X0\n"
+                                     "G43.4 H1\nG1 X5\nM429\nG1 X6\nG49\nG1 X7\nM30\n");
+  ASSERT_TRUE(r.ok()) << r.messages();
+  const auto& moves = r.tp().moves;
+  ASSERT_EQ(moves.size(), 7u);
+  const ToolLength expected[] = {ToolLength::kOff,  ToolLength::kOff,  ToolLength::kRtcp, ToolLength::kOff,
+                                 ToolLength::kRtcp, ToolLength::kRtcp, ToolLength::kOff};
+  for (std::size_t i = 0; i < moves.size(); ++i) EXPECT_EQ(moves[i].tool_length, expected[i]) << i;
+  EXPECT_EQ(r.messages(), "");
+}
+
+TEST(Resolve, ADialectMapsItsOwnKinematicCodesAndUnknownCodesAreWarnedAbout) {
+  ResolveOptions o;
+  o.kinematic_codes.push_back({128, true});
+  o.kinematic_codes.push_back({129, false});
+  const std::string text = "G0 X0 Y0 Z5\nM128\nG1 X1 F100\nM129\nG1 X2\nM62 P1\nM140\nG1 X3\nM30\n";
+  const test::Resolved r = test::run(text, o);
+  ASSERT_TRUE(r.ok()) << r.messages();
+  const auto& moves = r.tp().moves;
+  ASSERT_EQ(moves.size(), 4u);
+  EXPECT_EQ(moves[1].tool_length, ToolLength::kRtcp);
+  EXPECT_EQ(moves[2].tool_length, ToolLength::kOff);
+  EXPECT_EQ(moves[3].tool_length, ToolLength::kOff);
+  // M62 P1 (a LinuxCNC output) is known and takes its P; M140 is no code of the dialect.
+  EXPECT_EQ(r.messages(), "test.nc:7:1: warning: M140 is not a code of this dialect: taken as a machine "
+                          "function that stops the motion, the kinematic mode unchanged (a machine file's "
+                          "[dialect] table maps RTCP codes)\n");
+  // Without the mapping M128 is such a code too, and the motion stays in axis coordinates.
+  const test::Resolved plain = test::run(text);
+  ASSERT_TRUE(plain.ok()) << plain.messages();
+  EXPECT_EQ(plain.tp().moves[1].tool_length, ToolLength::kOff);
+  EXPECT_NE(plain.messages().find("test.nc:2:1: warning: M128 is not a code of this dialect"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace ndcomp::nc

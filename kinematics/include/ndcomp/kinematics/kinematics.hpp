@@ -24,10 +24,17 @@ ToolPose forward(const Machine& m, const JointVector& q);
 /// (zero columns for axes the machine lacks); by automatic differentiation of the chain.
 Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVector& q);
 
+/// q with its linear axes set so that the tool tip is at `tip` [mm], its rotary axes kept:
+/// exact, since with the rotary axes held the tip moves affinely with the linear axes.
+JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip);
+
 struct InverseOptions {
   /// A direction closer than this [rad] to a rotary axis whose turn does not change the tool
-  /// axis there makes that axis undetermined: it keeps its previous value.
-  double singular_tolerance_rad = 1e-9;
+  /// axis there makes that axis undetermined: it keeps its previous value (the tool axis then
+  /// off by at most this). Not smaller: the closed form's 1 - (u.p)^2 loses every digit of a
+  /// tilt below about 1e-8 rad (a tool turning from vertical under RTCP swung C by 90 deg for
+  /// one period at a tilt of 4e-9 rad).
+  double singular_tolerance_rad = 1e-6;
   bool check_limits = true;
 };
 

@@ -94,6 +94,12 @@ struct RotaryProduct {
   double v_angle = 0, v_cos = 1, v_sin = 0;  ///< and its cosine and sine
 };
 
+/// The controller's own codes for what its NC programs switch (`[dialect]` in the machine file).
+struct DialectCodes {
+  /// M codes that switch RTCP (tool-tip kinematics) on and off, beyond LinuxCNC's M428/M429.
+  std::vector<int> rtcp_on, rtcp_off;
+};
+
 struct Machine {
   std::string name;
   std::string description;
@@ -105,6 +111,7 @@ struct Machine {
   std::array<AxisLimits, kAxisCount> limits{};
   std::array<ServoTable, kAxisCount> servo{};
   InterpolatorSettings interpolator;
+  DialectCodes dialect;
   std::array<int, 2> rotary_axes{-1, -1};  ///< the two rotary axes, in chain order
   RotaryProduct rotary;                    ///< derived from the chains
 

@@ -11,7 +11,22 @@
 
 namespace ndcomp::nc {
 
+/// An M code that switches the kinematic mode: RTCP on (X Y Z program the tool tip, the
+/// controller's tool-tip kinematics) or off (X Y Z are the machine's axes). Controllers differ
+/// (LinuxCNC's switchable kinematics M428/M429, Heidenhain's M128/M129, a post's own): a
+/// machine file's `[dialect]` table adds its own; a mode is never guessed from an unknown code.
+struct KinematicCode {
+  int m = 0;
+  bool rtcp = false;
+};
+
+/// LinuxCNC's switchable kinematics, as its five-axis sim configurations remap them: M428 the
+/// tool-tip kinematics (kinstype 1), M429 identity kinematics (kinstype 0, the mode at start).
+inline const std::vector<KinematicCode> kLinuxCncKinematicCodes{{428, true}, {429, false}};
+
 struct ResolveOptions {
+  /// The M codes that switch RTCP on and off (later entries win for the same code).
+  std::vector<KinematicCode> kinematic_codes = kLinuxCncKinematicCodes;
   /// An integer coordinate (no decimal point) is this many mm (inch under G20): 1 for
   /// controllers that read mm, 0.001 for those that read least increments (`--integer-units`).
   double integer_unit = 1.0;

@@ -28,7 +28,7 @@ struct Segment {
   enum class Kind : std::uint8_t {
     kAxisLine,  ///< axes linear in s (G00, G01 without RTCP)
     kAxisArc,   ///< G02/G03 without RTCP: the plane's axes on the arc, the others linear
-    kTipLine,   ///< G01 under RTCP: tool tip on the line, tool axis turned on a great circle
+    kTipLine,   ///< G01 under RTCP: tool tip on the line, rotary axes linear (LinuxCNC's tool-tip kinematics)
     kTipArc,    ///< G02/G03 under RTCP
     kDwell,     ///< G04: no motion for `length` seconds
   };
@@ -36,7 +36,7 @@ struct Segment {
   /// of different measures stops).
   enum class Measure : std::uint8_t {
     kLength,      ///< mm: tool-tip length (RTCP) or combined X Y Z length
-    kAngle,       ///< rad: combined rotary length, or the tool axis' turn under RTCP
+    kAngle,       ///< rad: combined rotary length (the tool tip still)
     kNormalized,  ///< rapids: s in [0, 1]
     kTime,        ///< dwell
   };
@@ -48,10 +48,8 @@ struct Segment {
   std::uint32_t line = 0;    ///< source line of the block (1-based)
   double length = 0;         ///< s runs over [0, length]
   JointVector q0 = JointVector::Zero(), q1 = JointVector::Zero();  ///< axes at the ends
-  /// Tool tip and tool axis at the ends, workpiece frame (tip kinds).
+  /// Tool tip at the ends, workpiece frame (tip kinds).
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), p1 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d w0 = Eigen::Vector3d::UnitZ(), w1 = Eigen::Vector3d::UnitZ();
-  double turn_rad = 0;       ///< angle between w0 and w1
   /// Arc kinds: centre in the plane, axes of the plane, start angle, signed sweep, radii.
   double center_first = 0, center_second = 0, theta0 = 0, sweep = 0, r0 = 0, r1 = 0;
   std::uint8_t first = 0, second = 1, normal = 2;
@@ -64,8 +62,9 @@ struct Segment {
   Eigen::Vector3d direction0 = Eigen::Vector3d::Zero(), direction1 = Eigen::Vector3d::Zero();
 };
 
-/// Axes at s along a segment. Under RTCP the linear axes come from inverse kinematics of the
-/// interpolated tool pose, each rotary axis taken nearest its linear interpolation.
+/// Axes at s along a segment. Under RTCP the rotary axes move linearly (as LinuxCNC's tool-tip
+/// kinematics and a type-1 tool centre point control interpolate them) and the linear axes put
+/// the tool tip on its line or arc.
 JointVector axes_at(const kin::Machine& m, const Segment& seg, double s);
 
 struct Path {
