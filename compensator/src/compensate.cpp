@@ -605,10 +605,13 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       // Between two stops too: there only inserted nodes can move the path (LinuxCNC's
       // xyzac_switchkins_test_2, whose every block is one: ND MAX 0.163 -> 0.161 mm without,
       // 0.081 mm with; the S-path's plunge: 97.4 % -> 98.6 % cut).
+      // No inserted block shorter than the controller runs in its block time at the move's
+      // fastest (a real controller slows the feed for shorter blocks).
+      const double fastest = g.measure == pred::Segment::Measure::kLength ? g.limits.velocity : 0.0;
+      const double spacing = std::max(options.insert_spacing_mm, m.interpolator.block_time_s * fastest);
       if (options.insert_tolerance_mm > 0 && !g.rapid && splittable[n.move] && known_start &&
-          start.run == n.place.run && n.place.s - start.s > 2 * options.insert_spacing_mm) {
-        const auto [deviation, u] = profile.bulge(n.place.run, start.s + options.insert_spacing_mm,
-                                                  n.place.s - options.insert_spacing_mm);
+          start.run == n.place.run && n.place.s - start.s > 2 * spacing) {
+        const auto [deviation, u] = profile.bulge(n.place.run, start.s + spacing, n.place.s - spacing);
         if (deviation > options.insert_tolerance_mm) {
           const double w = (u - start.s) / (n.place.s - start.s);
           Node inserted = node_on(m, g, from + w * (n.fraction - from), {n.place.run, u});

@@ -336,7 +336,7 @@ class Reader {
       return;
     }
     allow_keys(*t, "interpolator.", {"period", "servo_period", "lookahead", "acceleration_filter",
-                                     "jerk_filter", "corner_angle", "in_position"});
+                                     "jerk_filter", "corner_angle", "in_position", "block_time"});
     auto& s = m.interpolator;
     s.period_s = number(*t, "period", "interpolator.", "s", Check::kPositive, false).value_or(s.period_s);
     s.servo_period_s = number(*t, "servo_period", "interpolator.", "s", Check::kPositive, false)
@@ -369,6 +369,14 @@ class Reader {
     if (const auto v = number(*t, "in_position", "interpolator.", "mm | deg", Check::kPositive, false)) {
       s.in_position_mm = *v;
       s.in_position_rad = *v * units::kRadPerDeg;
+    }
+    if (const auto v = number(*t, "block_time", "interpolator.", "s", Check::kNonNegative, false)) {
+      if (*v > 1) {
+        error(where(*t->get("block_time")), fmt::format("interpolator.block_time: {} s is beyond any controller "
+                                                        "(at most 1 s)", *v));
+      } else {
+        s.block_time_s = *v;
+      }
     }
     if (const toml::node* la = t->get("lookahead")) {
       // is_integer() first: toml++'s float-to-integer conversion overflows on huge floats.

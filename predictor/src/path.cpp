@@ -366,6 +366,8 @@ Expected<bool> PathBuilder::read() {
         feed_speed = g.measure == Measure::kAngle ? mv.feed * units::kRadPerDeg : mv.feed;
       }
     }
+    // No block in less than the controller's block time: the feed is lowered on shorter ones.
+    if (m.interpolator.block_time_s > 0) feed_speed = std::min(feed_speed, g.length / m.interpolator.block_time_s);
     // Axis derivatives along s, sampled (exact for axis lines).
     JointVector d_max = JointVector::Zero(), c_max = JointVector::Zero();
     if (g.kind == Kind::kAxisLine) {

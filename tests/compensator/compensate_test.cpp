@@ -371,9 +371,11 @@ TEST(Compensate, SharpCornersAreStopsAndStayWhereTheyAre) {
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   // The sides are the 12 lines programmed, whose every vertex the interpolator blends at
-  // F6000: the blends' 3-4 um stay (measured: classical MAX 3.87 -> 3.31 um, RMS 1.18 -> 0.65 um).
-  EXPECT_LT(c->iterations[c->best].classic_max, 0.9 * c->iterations[0].classic_max);
-  EXPECT_LT(c->iterations[c->best].classic_rms, 0.6 * c->iterations[0].classic_rms);
+  // F6000: correcting the blends needs points nearer the vertices than the 0.1 mm a block takes
+  // in the machine's 1 ms block time there, so they stay (measured: classical MAX 3.87 -> 3.85
+  // um; with inserted blocks of 0.2 ms before the block time, 3.31 um). Never worse.
+  EXPECT_LE(c->iterations[c->best].classic_max, c->iterations[0].classic_max);
+  EXPECT_TRUE(c->iterations[c->best].worse.empty());
   // The corners (every twelfth feed move, and the rapid's end) end where they were programmed.
   const auto path = pred::build_path(original.parsed.program, original.tp(), m);
   ASSERT_TRUE(path);

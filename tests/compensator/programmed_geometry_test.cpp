@@ -137,5 +137,69 @@ TEST(ProgrammedGeometry, AProgramThatCannotBeImprovedIsWrittenBackUnchanged) {
   EXPECT_EQ(corrected_text(original.parsed.program, *c, {}), original.parsed.program.source);
 }
 
+TEST(ProgrammedGeometry, NoBlockRunsFasterThanTheBlockTime) {
+  // 200 blocks of 0.002 mm at F6000 (the look-ahead over all of them): the jerk-limited plan
+  // takes 0.68 s over them (measured), 2 ms or more a block; with a 5 ms block time at least 1 s,
+  // and no block is left within 5 ms.
+  kin::Machine m = *kin::load_machine("ab-table").machine;
+  m.interpolator.lookahead_blocks = 1000;
+  std::string text = "G21 G90 G94 G17\nG00 X0 Y0 Z-100 A0 B0\n";
+  for (int i = 1; i <= 200; ++i) text += fmt::format("G01 X{:.3f} F6000\n", 0.002 * i);
+  text += "M30\n";
+  const test::Resolved r = test::run(text);
+  ASSERT_TRUE(r.ok()) << r.messages();
+  for (const double block_time : {0.0, 0.005}) {
+    m.interpolator.block_time_s = block_time;
+    double first = -1, last = 0, shortest = 1;
+    std::uint32_t line = 0;
+    double entered = 0;
+    const auto summary = pred::simulate(r.parsed.program, r.tp(), m, [&](const kin::TraceSample& s) {
+      if (s.rapid || s.line < 3) return;
+      if (first < 0) first = entered = s.t;
+      if (s.line != line) {
+        if (line >= 3 && line < 202) shortest = std::min(shortest, s.t - entered);
+        line = s.line;
+        entered = s.t;
+      }
+      last = s.t;
+    });
+    ASSERT_TRUE(summary) << summary.error();
+    fmt::print("[ geometry ] block time {} s: 0.4 mm in {:.3f} s, shortest block {:.4f} s\n", block_time,
+               last - first, shortest);
+    if (block_time > 0) {
+      EXPECT_GE(last - first, 200 * block_time - 0.002);
+      EXPECT_GE(shortest, block_time - 1e-9);
+    } else {
+      EXPECT_LT(last - first, 0.9);
+      EXPECT_LT(shortest, 0.005);
+    }
+  }
+}
+
+TEST(ProgrammedGeometry, InsertedBlocksAreNoShorterThanTheBlockTime) {
+  // The S-path under G93 on a machine whose controller takes 4 ms a block: no inserted block's
+  // time (60 / F under G93) is shorter (with the default 1 ms, 2.9 ms blocks are inserted).
+  kin::Machine m = *kin::load_machine("ab-table").machine;
+  m.interpolator.block_time_s = 0.004;
+  const auto file = std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "s-path.nc";
+  const test::Resolved original = test::run(test::slurp(file));
+  ASSERT_TRUE(original.ok()) << original.messages();
+  CompensateOptions options;
+  options.iterations = 3;
+  const auto c = compensate(original.parsed.program, original.tp(), m, options);
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_GT(c->iterations[c->best].inserted, 0u);
+  const test::Resolved again = test::run(corrected_text(original.parsed.program, *c));
+  ASSERT_TRUE(again.ok()) << again.messages();
+  double shortest = 1;
+  for (const nc::Move& mv : again.tp().moves) {
+    const std::string_view line = again.parsed.program.text(again.parsed.program.blocks[mv.block]);
+    if (mv.feed_mode != nc::FeedMode::kInverseTime || line.find("inserted") == std::string_view::npos) continue;
+    shortest = std::min(shortest, 1 / mv.feed);  // feed [1/s]: the block takes 1 / feed
+  }
+  fmt::print("[ geometry ] S-path, 4 ms block time: shortest inserted block {:.4f} s\n", shortest);
+  EXPECT_GE(shortest, 0.004 - 1e-6);
+}
+
 }  // namespace
 }  // namespace ndcomp::comp

@@ -55,7 +55,8 @@ struct CompensateOptions {
   bool invert_tracking = false;
   double smoothing_mm = 0.2;   ///< half-width of the triangular average of the step along the path
   /// A point is inserted inside a move where the error between its nodes strays from a straight
-  /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node.
+  /// line by more than this [mm] (0: never), no closer than `insert_spacing_mm` to a node, nor
+  /// than the move runs in the machine's `interpolator.block_time` at its fastest.
   double insert_tolerance_mm = 0.001;
   double insert_spacing_mm = 0.02;
   /// Called after each prediction with its index and the most there will be.

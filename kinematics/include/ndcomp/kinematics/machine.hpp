@@ -77,6 +77,10 @@ struct InterpolatorSettings {
   /// to its command [mm on linear axes; the same number in deg on rotary ones, kept in rad].
   double in_position_mm = 0.001;
   double in_position_rad = 0.001 * 0.017453292519943295;
+  /// The controller's block processing time [s]: no block runs in less (the feed is lowered
+  /// on shorter ones, as real controllers do). Default one interpolation period: the
+  /// interpolator starts one block a period at most.
+  double block_time_s = 0.001;
 };
 
 /// The tool axis as w = M0 Rot(u1, f1) Rot(u2, f2) v, where the angles f are the two rotary
