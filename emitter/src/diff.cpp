@@ -24,22 +24,27 @@ using nc::Toolpath;
 
 constexpr double kSameTol = 1e-9;  // [mm, rad]: below any emitted decimal
 
-/// Block texts with the values of coordinate and feed words blanked: equal signatures mean the
-/// same block, possibly with other numbers.
+/// Block texts without their coordinate and feed words and without white space: equal
+/// signatures mean the same block, possibly with other numbers, or with coordinate words it
+/// lacked (the compensator writes the words a corrected point carried over into the next block).
 std::vector<std::uint64_t> signatures(const Program& p) {
-  constexpr std::string_view kBlanked = "XYZABCIJKRF";
+  constexpr std::string_view kLeftOut = "XYZABCIJKRF";
   std::vector<std::uint64_t> out;
   out.reserve(p.blocks.size());
-  std::string buffer;
+  std::string text, buffer;
   for (const nc::Block& b : p.blocks) {
-    buffer.clear();
+    text.clear();
     std::size_t cursor = b.offset;
     for (const nc::Word* w = p.begin_words(b); w != p.end_words(b); ++w) {
-      if (kBlanked.find(w->letter) == std::string_view::npos) continue;
-      buffer.append(p.source, cursor, w->offset + 1 - cursor);
+      if (kLeftOut.find(w->letter) == std::string_view::npos) continue;
+      text.append(p.source, cursor, w->offset - cursor);
       cursor = w->offset + w->length;
     }
-    buffer.append(p.source, cursor, b.offset + b.length - cursor);
+    text.append(p.source, cursor, b.offset + b.length - cursor);
+    buffer.clear();
+    for (const char c : text) {
+      if (c != ' ' && c != '\t') buffer += c;
+    }
     out.push_back(std::hash<std::string_view>{}(buffer));
   }
   return out;

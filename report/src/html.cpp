@@ -61,25 +61,68 @@ std::string compensation_settings(const nc::Program& p) {
   return {};
 }
 
-std::string figure_row(const char* name, double before, double after, const char* unit, int decimals) {
-  const std::string cut = before > 0 && std::isfinite(after) ? fmt::format("{:.1f} %", 100 * (1 - after / before)) : "";
-  return fmt::format("<tr><th>{}</th><td>{:.{}f}</td><td>{:.{}f}</td><td>{}</td><td>{}</td></tr>\n", name, before,
-                     decimals, after, decimals, unit, cut);
+/// One measure of the summary, before and after, with what counts as no worse (the
+/// compensator's NeverWorse: round-off, not a trade).
+struct Measure {
+  const char* name;
+  double before, after;
+  const char* unit;
+  int decimals;
+  double allowed;  ///< after may exceed before by this and be no worse
+};
+
+/// The summary's measures, in the units shown.
+std::vector<Measure> measures(const comp::Iteration& a, const comp::Iteration& b) {
+  const comp::NeverWorse nw;
+  const double um = 1e3, max_um = um * nw.max_mm;
+  auto deg = [](double rad) { return units::rad_to_deg(rad); };
+  return {
+      {"ND error MAX", um * a.nd_max, um * b.nd_max, "µm", 2, max_um},
+      {"ND error RMS", um * a.nd_rms, um * b.nd_rms, "µm", 2, um * a.nd_rms * nw.rms_share},
+      {"classical error MAX", um * a.classic_max, um * b.classic_max, "µm", 2, max_um},
+      {"classical error RMS", um * a.classic_rms, um * b.classic_rms, "µm", 2, um * a.classic_rms * nw.rms_share},
+      {"orientation error MAX", deg(a.orientation_max_rad), deg(b.orientation_max_rad), "deg", 4, deg(nw.orientation_rad)},
+      {"orientation error RMS", deg(a.orientation_rms_rad), deg(b.orientation_rms_rad), "deg", 4,
+       deg(a.orientation_rms_rad) * nw.rms_share},
+      {"form error 2 xi", um * a.form_error_mm, um * b.form_error_mm, "µm", 2, 2 * max_um},
+  };
+}
+
+bool worse(const Measure& m) { return !(m.after <= m.before + m.allowed); }
+
+/// A figure's row: green where it fell, red and said where it rose beyond round-off.
+std::string figure_row(const Measure& m) {
+  const bool rose = worse(m), fell = m.after < m.before;
+  const std::string change = rose                               ? "<b>worse</b>"
+                             : m.before > 0 && std::isfinite(m.after) ? fmt::format("{:.1f} %", 100 * (1 - m.after / m.before))
+                                                                   : "";
+  return fmt::format("<tr class=\"{}\"><th>{}</th><td>{:.{}f}</td><td>{:.{}f}</td><td>{}</td><td>{}</td></tr>\n",
+                     rose ? "worse" : fell ? "better" : "same", m.name, m.before, m.decimals, m.after, m.decimals,
+                     m.unit, change);
+}
+
+/// One sentence at the top: is the compensated program better, and if not, in what.
+std::string verdict(const Inputs& in) {
+  std::vector<std::string> rose;
+  for (const Measure& m : measures(in.before.measured.figures, in.after.measured.figures)) {
+    if (worse(m)) rose.push_back(fmt::format("{} {:.{}f} &rarr; {:.{}f} {}", m.name, m.before, m.decimals, m.after, m.decimals, m.unit));
+  }
+  if (rose.empty()) return "<p class=\"verdict better\" id=\"verdict\">The compensated program is worse than the original in no measure.</p>\n";
+  std::string list;
+  for (const std::string& r : rose) list += (list.empty() ? "" : "; ") + r;
+  return fmt::format("<p class=\"verdict worse\" id=\"verdict\">The compensated program is WORSE than the original in: {}.</p>\n", list);
 }
 
 std::string summary_table(const Inputs& in) {
   const comp::Iteration &a = in.before.measured.figures, &b = in.after.measured.figures;
   std::string t = "<table class=\"figures\"><thead><tr><th></th><th>original</th><th>compensated</th><th>unit</th>"
                   "<th>reduction</th></tr></thead><tbody>\n";
-  t += figure_row("ND error MAX", 1e3 * a.nd_max, 1e3 * b.nd_max, "µm", 2);
-  t += figure_row("ND error RMS", 1e3 * a.nd_rms, 1e3 * b.nd_rms, "µm", 2);
-  t += figure_row("classical error MAX", 1e3 * a.classic_max, 1e3 * b.classic_max, "µm", 2);
-  t += figure_row("classical error RMS", 1e3 * a.classic_rms, 1e3 * b.classic_rms, "µm", 2);
-  t += figure_row("orientation error MAX", units::rad_to_deg(a.orientation_max_rad),
-                  units::rad_to_deg(b.orientation_max_rad), "deg", 4);
-  t += figure_row("orientation error RMS", units::rad_to_deg(a.orientation_rms_rad),
-                  units::rad_to_deg(b.orientation_rms_rad), "deg", 4);
-  t += figure_row("form error 2 xi", 1e3 * a.form_error_mm, 1e3 * b.form_error_mm, "µm", 2);
+  for (const Measure& m : measures(a, b)) t += figure_row(m);
+  // Where the part lies under the form's best fit: what a form-only correction leaves.
+  t += fmt::format("<tr><th>placement of the best fit</th><td>{:.2f}, {:.4f}</td><td>{:.2f}, {:.4f}</td>"
+                   "<td>µm, deg</td><td></td></tr>\n",
+                   1e3 * a.placement_mm, units::rad_to_deg(a.placement_rad), 1e3 * b.placement_mm,
+                   units::rad_to_deg(b.placement_rad));
   t += fmt::format("<tr><th>cycle time</th><td>{:.3f}</td><td>{:.3f}</td><td>s</td><td></td></tr>\n",
                    in.before.measured.duration_s, in.after.measured.duration_s);
   t += fmt::format("<tr><th>samples measured</th><td>{}</td><td>{}</td><td></td><td></td></tr>\n",
@@ -135,7 +178,10 @@ h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; m
 table { border-collapse: collapse; margin: 0.6em 0; }
 th, td { padding: 0.25em 0.7em; border-bottom: 1px solid #e4e4e4; text-align: right; }
 th:first-child, td:last-child { text-align: left; }
-table.figures td:nth-child(2) { color: #d95f02; } table.figures td:nth-child(3) { color: #1b9e77; }
+table.figures tr.better td:nth-child(3) { color: #1b9e77; } table.figures tr.worse td:nth-child(3),
+table.figures tr.worse td:last-child { color: #c00; }
+p.verdict { font-weight: bold; padding: 0.4em 0.7em; } p.verdict.better { background: #e3f4ec; }
+p.verdict.worse { background: #fbe0e0; color: #900; }
 figure.plot { margin: 1em 0; } figure.plot svg { width: 100%; height: auto; }
 figcaption { font-size: 0.9em; color: #555; }
 pre.listing { background: #f7f7f7; padding: 0.6em; overflow-x: auto; }
@@ -151,6 +197,7 @@ std::string html(const Inputs& in, const std::vector<Plot>& plots, const std::ve
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>ndcomp report: {}</title>\n"
       "<style>{}</style>\n</head>\n<body>\n<h1>ndcomp report: {} &rarr; {}</h1>\n",
       escaped(in.original.file), kStyle, escaped(in.original.file), escaped(in.compensated.file));
+  page += verdict(in);
   page += fmt::format("<p class=\"meta\">Machine <b>{}</b>. Original: {}; compensated: {} (a prediction runs the "
                       "interpolator and the servo drives). Both measured against the ideal path of the original "
                       "program, under one placement of that path (the form of the whole contour).",

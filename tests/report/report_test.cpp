@@ -154,5 +154,70 @@ TEST(Report, ThePageStandsAloneAndItsLinksLead) {
             std::string::npos);
 }
 
+TEST(Report, TheVerdictAndEveryWorseFigureSayWhatGotWorse) {
+  const Shipped& s = shipped();
+  const auto page_with = [&](const report::Run& after) {
+    const report::Inputs in{s.original.parsed.program, s.compensated.parsed.program, s.machine, *s.before, after,
+                            s.diff, {}, "ndcomp test"};
+    return report::html(in, {}, {});
+  };
+  // Better in ND MAX, worse in classical RMS by 50 % and in orientation MAX by 0.002 deg (beyond
+  // the round-off the compensator allows), the same elsewhere.
+  report::Run mixed = *s.before;
+  comp::Iteration& f = mixed.measured.figures;
+  f.nd_max *= 0.5;
+  f.classic_rms *= 1.5;
+  f.orientation_max_rad += 0.002 * M_PI / 180;
+  const std::string page = page_with(mixed);
+  EXPECT_NE(page.find("<p class=\"verdict worse\" id=\"verdict\">The compensated program is WORSE than the "
+                      "original in: classical error RMS"),
+            std::string::npos);
+  const std::size_t from = page.find("id=\"verdict\"");
+  const std::string verdict = page.substr(from, page.find("</p>", from) - from);
+  EXPECT_NE(verdict.find("orientation error MAX"), std::string::npos) << verdict;
+  EXPECT_EQ(verdict.find("ND error"), std::string::npos) << verdict;
+  EXPECT_NE(page.find("<tr class=\"worse\"><th>classical error RMS</th>"), std::string::npos);
+  EXPECT_NE(page.find("<tr class=\"worse\"><th>orientation error MAX</th>"), std::string::npos);
+  EXPECT_NE(page.find("<tr class=\"better\"><th>ND error MAX</th>"), std::string::npos);
+  EXPECT_NE(page.find("<tr class=\"same\"><th>ND error RMS</th>"), std::string::npos);
+  // Within round-off (0.5 um on a MAX) it is no worse; the unchanged program is worse in nothing.
+  report::Run close = *s.before;
+  close.measured.figures.classic_max += 0.0005;
+  EXPECT_NE(page_with(close).find("worse than the original in no measure"), std::string::npos);
+  EXPECT_NE(page_with(*s.before).find("worse than the original in no measure"), std::string::npos);
+  // The placement of the best fit is shown for both.
+  EXPECT_NE(page.find("<th>placement of the best fit</th>"), std::string::npos);
+}
+
+TEST(Report, DiffPairsEveryCorrectedBlockWithItsOriginal) {
+  // A corrected block is the same block with other numbers (and words it lacked), an inserted
+  // one is marked: diff pairs them so, removes nothing, and its largest tool-tip change is the
+  // compensator's largest correction (4 decimals written: within 1e-4 mm).
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  for (const char* name : {"s-path", "five_axis_demo"}) {
+    SCOPED_TRACE(name);
+    const test::Resolved original =
+        test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc")));
+    ASSERT_TRUE(original.ok()) << original.messages();
+    comp::CompensateOptions o;
+    o.iterations = 3;
+    const auto c = comp::compensate(original.parsed.program, original.tp(), m, o);
+    ASSERT_TRUE(c) << c.error();
+    const test::Resolved corrected = test::run(comp::corrected_text(original.parsed.program, *c));
+    ASSERT_TRUE(corrected.ok()) << corrected.messages();
+    const emit::DiffResult d = emit::diff(original.parsed.program, original.tp(), corrected.parsed.program,
+                                          corrected.tp(), report::tool_pose_of(m));
+    const comp::Iteration& written = c->iterations[c->best];
+    fmt::print("[ report   ] {}: diff changed {}, inserted {}, removed {}; tip {:.6f} mm, compensate {:.6f} mm, "
+               "{} points inserted\n", name, d.changed, d.inserted, d.removed, d.tip.max_abs,
+               written.largest_correction_mm, written.inserted);
+    EXPECT_EQ(d.removed, 0u);
+    EXPECT_EQ(d.inserted, written.inserted);  // the points inserted, each its block
+    // Within the words' rounding: 1e-4 mm, and 1e-4 deg of a rotary word at the tool tip's
+    // 100-150 mm from the rotary axes (up to 2.6e-4 mm).
+    EXPECT_NEAR(d.tip.max_abs, written.largest_correction_mm, 3e-4);
+  }
+}
+
 }  // namespace
 }  // namespace ndcomp
