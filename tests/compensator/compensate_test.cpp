@@ -149,7 +149,7 @@ TEST(Compensate, EndToEndFromALogOfTheMachine) {
              after_rms, 100 * (1 - after_rms / before_rms));
   // Issue 8's acceptance for the real path was 95 % under the ND objective (bench/end_to_end.py:
   // 96.8-97.9 % on 10 cases), which leaves the part displaced; the default objective, which
-  // corrects where the part lies too, cuts 94.0 % of ND MAX and 93.9 % of RMS here (measured
+  // corrects where the part lies too, cuts 93.9 % of ND MAX and 93.6 % of RMS here (measured
   // 2026-12-17).
   EXPECT_LT(after_max, 0.1 * before_max);
   EXPECT_LT(after_rms, 0.1 * before_rms);
@@ -290,7 +290,7 @@ TEST(Compensate, CorrectionsStayWithinTheAxisLimits) {
   ASSERT_TRUE(c) << c.error();
   const Iteration& best = c->iterations[c->best];
   EXPECT_GT(best.at_limit, 0u);  // held back, and said so
-  EXPECT_LT(best.nd_max, 0.7 * c->iterations[0].nd_max);  // measured: 7.8 -> 4.9 um
+  EXPECT_LT(best.nd_max, 0.7 * c->iterations[0].nd_max);  // measured: 7.8 -> 4.8 um, 3 points held
   for (const nc::Move& mv : c->toolpath.moves) EXPECT_LE(mv.end[nc::kX], 300 + 1e-9);
   // The written program, too (its words rounded as the program's), and it is not refused.
   const test::Resolved again = test::run(corrected_text(original.parsed.program, *c));
@@ -461,8 +461,8 @@ TEST(Compensate, ARetractLeavesTheCorrectedPointAlongItsOwnAxis) {
 TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
   // tilted A, every block ending in a stop; it compensates without error, reads back, and the
-  // program written is better than the original (measured 2026-12-17: ND MAX 0.152 -> 0.0286 mm
-  // after 4 iterations).
+  // program written is better than the original (measured 2026-12-17, the demo read in RTCP
+  // after its M428: ND MAX 0.150 -> 0.135 mm after 4 iterations).
   const auto path = test::corpus_dir() / "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
                                          "xyzac_switchkins_test_2.ngc";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
