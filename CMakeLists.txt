@@ -55,6 +55,7 @@ install(FILES cmake/ndcompConfig.cmake cmake/Finddtl.cmake ${CMAKE_CURRENT_BINAR
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
+  find_package(NLopt REQUIRED)  # the independent minimum-zone fit of the estimator's tests
   add_subdirectory(tests)
 endif()
 if(NDCOMP_BUILD_BENCHMARKS)

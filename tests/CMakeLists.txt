@@ -2,8 +2,10 @@ include(GoogleTest)
 # Where the shared corpus lives; corpus tests skip visibly where it is absent.
 set(NDCOMP_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/corpus" CACHE PATH "NC corpus folder")
 
+# ACCEPTANCE: whole-chain runs (whole test pieces, every command on every input), labelled
+# `acceptance`: scripts/test.sh runs them in the Release build only, not again under ASan.
 function(ndcomp_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "ACCEPTANCE" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main ndcomp_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
@@ -12,7 +14,11 @@ function(ndcomp_test name)
     NDCOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NDCOMP_CORPUS_DIR="${NDCOMP_CORPUS_DIR}"
     NDCOMP_EXE="$<TARGET_FILE:ndcomp>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(ARG_ACCEPTANCE)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS acceptance)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
 endfunction()
 
 add_subdirectory(core)

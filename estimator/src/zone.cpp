@@ -1,11 +1,13 @@
 #include "ndcomp/estimator/zone.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <tbb/parallel_for.h>
+
+#include "ndcomp/estimator/norm_minimax.hpp"
 
 namespace ndcomp::est {
 namespace {
@@ -31,12 +33,7 @@ Eigen::Matrix3d drot(int axis, double a) {
 Eigen::Matrix3d RigidTransform::rotation() const { return rot_z(rz) * rot_y(ry) * rot_x(rx); }
 
 MinimumZone::MinimumZone(const IdealPath& path, const ZoneOptions& options)
-    : path_(path), options_(options), scale_(std::max(1.0, path.radius())),
-      rotation_bound_(options.max_rotation_rad * scale_) {}
-
-bool MinimumZone::within_bound(const std::array<double, 6>& x) const {
-  return std::fabs(x[0]) <= rotation_bound_ && std::fabs(x[1]) <= rotation_bound_ && std::fabs(x[2]) <= rotation_bound_;
-}
+    : path_(path), options_(options), scale_(std::max(1.0, path.radius())) {}
 
 RigidTransform MinimumZone::from(const double* x) const {
   // Rotation about the path's centre c0, then T: M c = R (c - c0) + c0 + T.
@@ -64,11 +61,11 @@ MinimumZone::Pose MinimumZone::pose(const double* x) const {
   return o;
 }
 
-Vec3 MinimumZone::matched(Sample& s, const Pose& o, Search search) const {
+Vec3 MinimumZone::matched(Sample& s, const Pose& o) const {
   if (options_.matching == Matching::kPaper) return s.pair;
   const Vec3 c0 = path_.center();
   const Vec3 q = o.r.transpose() * (s.p - c0 - o.t) + c0;  // the sample in the ideal path's frame
-  s.foot = search == Search::kWholePath ? path_.foot_near(q, s.foot) : path_.follow(q, s.foot);
+  s.foot = path_.foot_near(q, s.foot);
   return s.foot.point;
 }
 
@@ -77,15 +74,17 @@ Vec3 MinimumZone::placed(const Pose& o, const Vec3& c) const {
   return o.r * (c - c0) + c0 + o.t;
 }
 
-double MinimumZone::evaluate(Sample& s, const Pose& o, Search search) const {
-  return (placed(o, matched(s, o, search)) - s.p).norm();
-}
+double MinimumZone::evaluate(Sample& s, const Pose& o) const { return (placed(o, matched(s, o)) - s.p).norm(); }
 
 MinimumZone::Linear MinimumZone::linearise(Sample& s, const Pose& o) const {
-  const Vec3 ideal = matched(s, o, Search::kBranch), c = ideal - path_.center();
+  matched(s, o);
+  return linearise(s, s.foot, o);
+}
+
+MinimumZone::Linear MinimumZone::linearise(const Sample& s, const Foot& foot, const Pose& o) const {
+  const Vec3 ideal = options_.matching == Matching::kPaper ? s.pair : foot.point, c = ideal - path_.center();
   Linear l;
   l.r = placed(o, ideal) - s.p;
-  l.d = l.r.norm();
   // The matched point's motion with M (the foot held: it is optimal, so its own motion is of
   // second order), without the part along the curve, which only slides the foot (except at a
   // piece's end, where the foot stays).
@@ -93,15 +92,13 @@ MinimumZone::Linear MinimumZone::linearise(Sample& s, const Pose& o) const {
   l.j.col(1) = o.rg * drot(1, o.b) * o.ra * c / scale_;
   l.j.col(2) = drot(2, o.g) * o.rb * o.ra * c / scale_;
   l.j.rightCols<3>().setIdentity();
-  if (options_.matching == Matching::kZone && s.foot.u > 0 && s.foot.u < path_.length(s.foot.piece)) {
-    const Vec3 tangent = o.r * path_.tangent(s.foot.piece, s.foot.u);
+  if (options_.matching == Matching::kZone && foot.u > 0 && foot.u < path_.length(foot.piece)) {
+    const Vec3 tangent = o.r * path_.tangent(foot.piece, foot.u);
     if (tangent.squaredNorm() > 0) {
       const Vec3 u = tangent.normalized();
       l.j -= u * (u.transpose() * l.j);
     }
   }
-  const Vec3 n = l.d > 0 ? Vec3(l.r / l.d) : Vec3::Zero();
-  l.g = l.j.transpose() * n;
   return l;
 }
 
@@ -142,265 +139,6 @@ void MinimumZone::add_all(const std::vector<Vec3>& actual) {
   if (farthest <= xi_ + options_.tolerance_mm) return;
   support_.push_back(start);
   solve(40 * kRounds);
-  // The trust region ends small; started afresh from the result it often goes a little further.
-  for (int polish = 0; polish < 8; ++polish) {
-    const double before = xi_;
-    solve(40 * kRounds);
-    if (!(xi_ < before - 1e-12)) break;
-  }
-}
-
-namespace {
-
-/// The linearised minimax step: max w - eps sum(u + v) subject to g_k . (u - v) + w <= b_k,
-/// 0 <= u_i <= cap_up_i, 0 <= v_i <= cap_down_i, w >= 0, for b >= 0 (so the origin is a feasible start), by a dense
-/// tableau simplex with Bland's rule (13 variables, a few dozen rows). The small price on the
-/// step keeps the directions the constraints leave free (a short straight support set turns
-/// freely about itself) where they are, instead of at a corner of the trust region.
-/// Returns the step u - v and w.
-std::pair<Eigen::Matrix<double, 6, 1>, double> linear_minimax_step(
-    const std::vector<Eigen::Matrix<double, 6, 1>>& g, const std::vector<double>& b,
-    const Eigen::Matrix<double, 6, 1>& cap_up, const Eigen::Matrix<double, 6, 1>& cap_down) {
-  constexpr std::size_t kVars = 13;
-  constexpr double kStepPrice = 1e-7;
-  const std::size_t m = g.size() + 12, cols = kVars + m + 1;  // variables, slacks, right-hand side
-  std::vector<double> t((m + 1) * cols, 0.0);
-  auto at = [&](std::size_t r, std::size_t c) -> double& { return t[r * cols + c]; };
-  for (std::size_t r = 0; r < g.size(); ++r) {
-    for (std::size_t i = 0; i < 6; ++i) {
-      at(r, i) = g[r][static_cast<Eigen::Index>(i)];
-      at(r, 6 + i) = -g[r][static_cast<Eigen::Index>(i)];
-    }
-    at(r, 12) = 1;
-    at(r, kVars + r) = 1;
-    at(r, cols - 1) = b[r];
-  }
-  for (std::size_t i = 0; i < 12; ++i) {  // u_i, v_i <= their caps
-    const std::size_t r = g.size() + i;
-    at(r, i) = 1;
-    at(r, kVars + r) = 1;
-    at(r, cols - 1) = std::max(0.0, i < 6 ? cap_up[static_cast<Eigen::Index>(i)] : cap_down[static_cast<Eigen::Index>(i - 6)]);
-  }
-  for (std::size_t i = 0; i < 12; ++i) at(m, i) = kStepPrice;  // objective row: -(price)
-  at(m, 12) = -1;
-  std::vector<std::size_t> basis(m);
-  for (std::size_t r = 0; r < m; ++r) basis[r] = kVars + r;
-  for (int iteration = 0; iteration < 1000; ++iteration) {
-    std::size_t enter = cols;
-    for (std::size_t c = 0; c + 1 < cols; ++c) {
-      if (at(m, c) < -1e-14) {
-        enter = c;
-        break;
-      }
-    }
-    if (enter == cols) break;  // optimal
-    std::size_t leave = m;
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t r = 0; r < m; ++r) {
-      if (at(r, enter) > 1e-14) {
-        const double ratio = at(r, cols - 1) / at(r, enter);
-        if (ratio < best - 1e-15 || (ratio <= best + 1e-15 && leave < m && basis[r] < basis[leave])) {
-          best = ratio;
-          leave = r;
-        }
-      }
-    }
-    if (leave == m) break;  // unbounded: cannot happen, every variable is capped
-    const double pivot = at(leave, enter);
-    for (std::size_t c = 0; c < cols; ++c) at(leave, c) /= pivot;
-    for (std::size_t r = 0; r <= m; ++r) {
-      if (r == leave || at(r, enter) == 0) continue;
-      const double f = at(r, enter);
-      for (std::size_t c = 0; c < cols; ++c) at(r, c) -= f * at(leave, c);
-    }
-    basis[leave] = enter;
-  }
-  Eigen::Matrix<double, 6, 1> step = Eigen::Matrix<double, 6, 1>::Zero();
-  double w = 0;
-  for (std::size_t r = 0; r < m; ++r) {
-    const double v = at(r, cols - 1);
-    if (basis[r] < 6) step[static_cast<Eigen::Index>(basis[r])] += v;
-    else if (basis[r] < 12) step[static_cast<Eigen::Index>(basis[r] - 6)] -= v;
-    else if (basis[r] == 12) w = v;
-  }
-  return {step, w};
-}
-
-/// One Newton step on the optimality conditions of min z s.t. d_k(x) <= z with the constraints
-/// `active` held as equalities: sum lambda_k g_k = 0, sum lambda_k = 1, d_k + g_k dx = z + dz.
-/// The Hessian of a distance |r + J dx| is J^T (I - n n^T) J / d. Returns false where the
-/// system is singular; a constraint whose multiplier comes out negative is not active and is
-/// dropped.
-bool kkt_step(std::vector<const MinimumZone::Linear*> active, double f, Eigen::Matrix<double, 6, 1>& dx) {
-  while (!active.empty()) {
-    const auto a = static_cast<Eigen::Index>(active.size());
-    Eigen::MatrixXd gt(6, a);
-    for (Eigen::Index k = 0; k < a; ++k) gt.col(k) = active[static_cast<std::size_t>(k)]->g;
-    // Multipliers of the current point: least |G^T lambda| with sum lambda = 1.
-    Eigen::MatrixXd m0 = Eigen::MatrixXd::Zero(a + 1, a + 1);
-    m0.topLeftCorner(a, a) = gt.transpose() * gt + 1e-12 * Eigen::MatrixXd::Identity(a, a);
-    m0.block(0, a, a, 1).setOnes();
-    m0.block(a, 0, 1, a).setOnes();
-    Eigen::VectorXd rhs0 = Eigen::VectorXd::Zero(a + 1);
-    rhs0[a] = 1;
-    Eigen::VectorXd lambda = m0.fullPivLu().solve(rhs0).head(a).cwiseMax(0.0);
-    if (!(lambda.sum() > 0)) return false;
-    lambda /= lambda.sum();
-    Eigen::Matrix<double, 6, 6> h = 1e-9 * Eigen::Matrix<double, 6, 6>::Identity();
-    for (Eigen::Index k = 0; k < a; ++k) {
-      const MinimumZone::Linear& l = *active[static_cast<std::size_t>(k)];
-      const Eigen::Vector3d n = l.r / l.d;
-      h += lambda[k] * (l.j.transpose() * (Eigen::Matrix3d::Identity() - n * n.transpose()) * l.j) / l.d;
-    }
-    const Eigen::Index size = 7 + a;
-    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(size, size);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(size);
-    kkt.topLeftCorner(6, 6) = h;
-    kkt.block(0, 7, 6, a) = gt;
-    kkt.block(6, 7, 1, a).setOnes();
-    rhs[6] = 1;
-    for (Eigen::Index k = 0; k < a; ++k) {
-      kkt.block(7 + k, 0, 1, 6) = gt.col(k).transpose();
-      kkt(7 + k, 6) = -1;
-      rhs[7 + k] = f - active[static_cast<std::size_t>(k)]->d;
-    }
-    const Eigen::VectorXd sol = kkt.fullPivLu().solve(rhs);
-    if (!sol.allFinite() || (kkt * sol - rhs).norm() > 1e-9 * (1 + rhs.norm())) return false;
-    Eigen::Index most_negative = 0;
-    if (sol.tail(a).minCoeff(&most_negative) >= 0) {
-      dx = sol.head<6>();
-      return true;
-    }
-    active.erase(active.begin() + most_negative);  // not active: its multiplier says so
-  }
-  return false;
-}
-
-}  // namespace
-
-void MinimumZone::minimax(const std::vector<std::size_t>& set, std::array<double, 6>& x, double& z) {
-  double radius = std::max(1e-3, 4 * z);  // trust region, in the solver's units (mm)
-  std::vector<Linear> lin(set.size());
-  std::vector<Eigen::Matrix<double, 6, 1>> g(set.size());
-  std::vector<double> rhs(set.size());
-  // A trial point's feet are kept apart and taken over only with the point: feet followed to a
-  // rejected point and back can settle on another, farther branch and undo the descent.
-  std::vector<Foot> feet_next(set.size()), feet_newton(set.size());
-  auto worst = [&](const std::array<double, 6>& at, std::vector<Foot>& feet) {
-    return worst_on_branch(set, pose(at.data()), feet);
-  };
-  auto moved = [&](const Eigen::Matrix<double, 6, 1>& step) {
-    std::array<double, 6> next = x;
-    for (std::size_t i = 0; i < 6; ++i) next[i] += step[static_cast<Eigen::Index>(i)];
-    return next;
-  };
-  for (int it = 0; it < 200 && radius > 1e-10; ++it) {
-    double f = 0;
-    const Pose o = pose(x.data());
-    for (std::size_t k = 0; k < set.size(); ++k) {
-      lin[k] = linearise(samples_[set[k]], o);
-      g[k] = lin[k].g;
-      f = std::max(f, lin[k].d);
-    }
-    // Linearised: min z' s.t. d_k + g_k . delta <= z', |delta_i| <= radius, with z' = shift - w
-    // and shift large enough that every right-hand side is >= 0.
-    double shift = 0;
-    for (std::size_t k = 0; k < set.size(); ++k) shift = std::max(shift, lin[k].d + g[k].lpNorm<1>() * radius);
-    for (std::size_t k = 0; k < set.size(); ++k) rhs[k] = shift - lin[k].d;
-    // The trust region, within the rotation bound.
-    Eigen::Matrix<double, 6, 1> up = Eigen::Matrix<double, 6, 1>::Constant(radius), down = up;
-    for (Eigen::Index i = 0; i < 3; ++i) {
-      up[i] = std::min(radius, rotation_bound_ - x[static_cast<std::size_t>(i)]);
-      down[i] = std::min(radius, rotation_bound_ + x[static_cast<std::size_t>(i)]);
-    }
-    const auto [step, w] = linear_minimax_step(g, rhs, up, down);
-    const double predicted = shift - w;
-    if (f - predicted <= 1e-11) break;  // no linear decrease left worth having
-    std::array<double, 6> next = moved(step);
-    double f_next = worst(next, feet_next);
-    // The constraints the linear step holds tight are the active set's guess: a Newton step on
-    // them converges fast where fewer than seven are active (not a vertex of the linear model).
-    if (f > 1e-9) {
-      std::vector<const Linear*> active;
-      for (std::size_t k = 0; k < set.size(); ++k) {
-        if (lin[k].d + g[k].dot(step) >= predicted - 1e-12 * (1 + f)) active.push_back(&lin[k]);
-      }
-      Eigen::Matrix<double, 6, 1> dx;
-      if (kkt_step(active, f, dx) && dx.lpNorm<Eigen::Infinity>() <= radius && within_bound(moved(dx))) {
-        const std::array<double, 6> newton = moved(dx);
-        const double f_newton = worst(newton, feet_newton);
-        if (f_newton < f_next) {
-          next = newton;
-          f_next = f_newton;
-          feet_next.swap(feet_newton);
-        }
-      }
-    }
-    const double rho = (f - f_next) / (f - predicted);
-    if (rho > 0) {
-      x = next;
-      take_feet(set, feet_next);
-    }
-    radius = rho > 0.75 ? 2 * radius : (rho < 0.25 ? radius / 4 : radius);
-  }
-  z = worst(x, feet_next);
-}
-
-void MinimumZone::take_feet(const std::vector<std::size_t>& set, const std::vector<Foot>& feet) {
-  for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
-}
-
-double MinimumZone::worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const {
-  double f = 0;
-  for (std::size_t k = 0; k < set.size(); ++k) {
-    Sample s = samples_[set[k]];
-    f = std::max(f, evaluate(s, o, Search::kBranch));
-    feet[k] = s.foot;
-  }
-  return f;
-}
-
-void MinimumZone::least_squares(const std::vector<std::size_t>& set, std::array<double, 6>& x) {
-  // Levenberg-Marquardt on sum |M c_j - p_j|^2 with the residuals in the curve's normal plane
-  // (rank 2 per sample: fast where M can put the curve through every point, and the damping
-  // holds the directions a few samples leave free).
-  std::vector<Foot> feet(set.size());
-  auto cost_at = [&](const std::array<double, 6>& at) {
-    const Pose o = pose(at.data());
-    double c = 0;
-    for (std::size_t k = 0; k < set.size(); ++k) {
-      Sample s = samples_[set[k]];
-      c += std::pow(evaluate(s, o, Search::kBranch), 2);
-      feet[k] = s.foot;
-    }
-    return c;
-  };
-  double cost = cost_at(x), damping = 1e-6;
-  for (int it = 0; it < 30 && cost > 1e-26 && damping < 1e6; ++it) {
-    Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> jtr = Eigen::Matrix<double, 6, 1>::Zero();
-    const Pose o = pose(x.data());
-    for (std::size_t j : set) {
-      const Linear l = linearise(samples_[j], o);
-      jtj += l.j.transpose() * l.j;
-      jtr += l.j.transpose() * l.r;
-    }
-    Eigen::Matrix<double, 6, 6> a = jtj;
-    a.diagonal() += Eigen::Matrix<double, 6, 1>::Constant(1e-15 + damping * jtj.diagonal().maxCoeff());
-    const Eigen::Matrix<double, 6, 1> step = a.ldlt().solve(-jtr);
-    std::array<double, 6> next = x;
-    for (std::size_t i = 0; i < 6; ++i) next[i] += step[static_cast<Eigen::Index>(i)];
-    for (std::size_t i = 0; i < 3; ++i) next[i] = std::clamp(next[i], -rotation_bound_, rotation_bound_);
-    const double next_cost = cost_at(next);
-    if (next_cost < cost) {
-      x = next;
-      cost = next_cost;
-      take_feet(set, feet);
-      damping = std::max(1e-9, damping / 10);
-    } else {
-      damping *= 10;
-    }
-  }
 }
 
 Vec3 MinimumZone::ideal_point(const Sample& s) const {
@@ -511,52 +249,166 @@ void MinimumZone::refresh_reference() {
   while (blocks_.size() < n) add_block(o);
 }
 
-void MinimumZone::solve(int rounds) {
-  std::vector<std::size_t> set = support_;
-  auto worst = [&](const std::array<double, 6>& x) {
-    double z = 0;
-    const Pose o = pose(x.data());
-    for (std::size_t j : set) z = std::max(z, evaluate(samples_[j], o));
-    return z;
-  };
-  for (int round = 0; round < rounds; ++round) {
-    ++resolves_;
-    // While the zone is (nearly) empty or the support set small, a transform can put the curve
-    // through every support point and the minimax problem is degenerate: a least-squares fit
-    // of the support set starts it better. Otherwise the last M is the start.
-    std::array<double, 6> x = x_;
-    double z = worst(x_);
-    if (xi_ < 1e-6 || set.size() < 7) {
-      std::array<double, 6> ls = x_;
-      least_squares(set, ls);
-      if (const double z_ls = worst(ls); z_ls < z) {
-        x = ls;
-        z = z_ls;
+MinimumZone::Fit MinimumZone::fit(const std::vector<std::size_t>& set, std::array<double, 6> x, const NormMinimax* hint) {
+  std::vector<Foot> feet(set.size()), trial(set.size());
+  for (std::size_t k = 0; k < set.size(); ++k) feet[k] = samples_[set[k]].foot;
+  std::vector<Linear> lin(set.size());
+  std::vector<NormTerm> terms(set.size());
+  NormMinimaxOptions model_options;
+  model_options.gap = options_.certificate_mm / 4;
+  Fit out;
+  out.x = x;
+  double radius = 1;  // of the trust region, in the solver's units [mm]
+  // The last solution of each choice at the corners starts the next step's model of it.
+  std::array<NormMinimax, std::size_t{1} << kCornerSamples> last;
+  if (hint != nullptr) last.fill(*hint);
+  for (int step = 0; step < kMaxSteps; ++step) {
+    // The linear model at x: each distance |r_j + B_j dx|, and what the set determines.
+    const Pose o = pose(out.x.data());
+    out.z = 0;
+    for (std::size_t k = 0; k < set.size(); ++k) {
+      Sample s = samples_[set[k]];
+      s.foot = feet[k];
+      lin[k] = linearise(s, o);
+      feet[k] = s.foot;
+      out.z = std::max(out.z, lin[k].r.norm());
+    }
+    for (std::size_t k = 0; k < set.size(); ++k) {
+      terms[k].a = lin[k].r;
+      terms[k].b = lin[k].j;
+    }
+    model_options.radius = radius;
+    // A sample inside a corner is at the smaller distance of the two pieces: not one convex
+    // term. Where the other piece is within reach (the zone's width and four times the step of
+    // the model without it), the model is solved with each choice for the (at most kCornerSamples)
+    // nearest such samples; the step is the best model's, the bound the least of their bounds.
+    NormMinimax model = minimize_max_norm(terms, model_options, &last[0]);
+    last[0] = model;
+    double bound = model.lower_bound;
+    const std::vector<Alternative> corner =
+        alternatives(set, feet, lin, o, out.z + 4 * model.y.norm());
+    for (std::size_t choice = 1; choice < (std::size_t{1} << corner.size()); ++choice) {
+      for (std::size_t i = 0; i < corner.size(); ++i) {
+        const Linear& l = (choice >> i) & 1 ? corner[i].lin : lin[corner[i].k];
+        terms[corner[i].k].a = l.r;
+        terms[corner[i].k].b = l.j;
+      }
+      NormMinimax solved = minimize_max_norm(terms, model_options, &last[choice]);
+      last[choice] = solved;
+      bound = std::min(bound, solved.lower_bound);
+      if (solved.value < model.value) model = solved;
+    }
+    out.model = model;
+    if (out.z - bound <= options_.certificate_mm) {
+      out.certified = true;
+      break;
+    }
+    // As far along the model's step as the true largest distance falls.
+    const Eigen::Matrix<double, 6, 1> dx = model.y;
+    bool moved = false;
+    double alpha = 1;
+    for (; alpha > 1e-6 && !moved; alpha /= 4) {
+      std::array<double, 6> next = out.x;
+      for (std::size_t i = 0; i < 6; ++i) next[i] += alpha * dx[static_cast<Eigen::Index>(i)];
+      trial = feet;
+      if (const double z = worst(set, pose(next.data()), trial); z < out.z - 0.25 * alpha * (out.z - model.value)) {
+        out.x = next;
+        out.z = z;
+        feet.swap(trial);
+        moved = true;
       }
     }
-    // Then min over x of max_j d_j(x) on the support set (linear steps in a trust region,
-    // Newton steps on the active set).
-    const std::array<double, 6> start = x;
-    const double z_start = z;
-    minimax(set, x, z);
-    z = worst(x);  // the optimisation follows each sample's branch; the zone is the whole path's
-    if (z > z_start) {  // a branch the optimisation followed away from the whole path's nearest
-      x = start;
-      z = z_start;
+    if (!moved) break;
+    // The trust region: wider after a full step, else twice the step taken.
+    const double length = alpha * 4 * dx.norm();
+    radius = std::min(kMaxRadius, alpha == 0.25 ? std::max(radius, 2 * length) : std::max(2 * length, 1e-6));
+  }
+  for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
+  return out;
+}
+
+std::vector<MinimumZone::Alternative> MinimumZone::alternatives(const std::vector<std::size_t>& set,
+                                                               const std::vector<Foot>& feet,
+                                                               const std::vector<Linear>& lin, const Pose& o,
+                                                               double reach) const {
+  std::vector<std::pair<double, Alternative>> found;
+  if (options_.matching == Matching::kPaper) return {};
+  const Vec3 c0 = path_.center();
+  for (std::size_t k = 0; k < set.size(); ++k) {
+    const Foot& f = feet[k];
+    const Sample& s = samples_[set[k]];
+    const Vec3 q = o.r.transpose() * (s.p - c0 - o.t) + c0;
+    const double d = lin[k].r.norm();
+    // The neighbouring piece across a corner at either end of the foot's piece, if the foot is
+    // within reach of that end.
+    for (const bool at_start : {true, false}) {
+      const double to_end = at_start ? f.u : path_.length(f.piece) - f.u;
+      const std::int64_t other = static_cast<std::int64_t>(f.piece) + (at_start ? -1 : 1);
+      if (to_end > reach || other < 0 || other >= static_cast<std::int64_t>(path_.pieces())) continue;
+      const auto neighbour = static_cast<std::uint32_t>(other);
+      if (path_.position({neighbour, 0, {}, 0}).run != path_.position(f).run) continue;  // a break
+      const Foot g = path_.on_span(neighbour, at_start ? path_.spans(neighbour) - 1 : 0, q);
+      if (g.distance > d + reach) continue;
+      found.push_back({g.distance - d, {k, linearise(s, g, o)}});
     }
-    std::vector<std::pair<double, std::size_t>> outside = verify(x, z);
-    x_ = x;
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Alternative> out;
+  for (std::size_t i = 0; i < std::min(found.size(), kCornerSamples); ++i) out.push_back(found[i].second);
+  return out;
+}
+
+double MinimumZone::worst(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const {
+  double z = 0;
+  for (std::size_t k = 0; k < set.size(); ++k) {
+    Sample s = samples_[set[k]];
+    s.foot = feet[k];
+    z = std::max(z, evaluate(s, o));
+    feet[k] = s.foot;
+  }
+  return z;
+}
+
+void MinimumZone::solve(int rounds) {
+  std::vector<std::size_t> set = support_;
+  Fit previous;
+  for (int round = 0; round < rounds; ++round) {
+    ++resolves_;
+    // From the last M; where that cannot be certified (a poor start far from the optimum),
+    // from the identity too, and the better of the two.
+    // The last support's multipliers start the model's active terms (the new sample's too).
+    NormMinimax hint;
+    for (std::size_t k = 0; k < set.size(); ++k) {
+      hint.active.push_back(k);
+      // (the new sample: beyond the maximum now, so active with a share)
+      hint.multipliers.push_back(k < support_weights_.size() ? support_weights_[k] : 1.0 / static_cast<double>(set.size()));
+    }
+    Fit best = fit(set, x_, round == 0 ? &hint : &previous.model);
+    if (!best.certified) {
+      const Fit fresh = fit(set, {}, nullptr);
+      if ((fresh.certified && fresh.z <= best.z + options_.certificate_mm) || fresh.z < best.z) best = fresh;
+      if (!best.certified) ++uncertified_;
+    }
+    std::vector<std::pair<double, std::size_t>> outside = verify(best.x, best.z);
+    x_ = best.x;
+    previous = best;
     if (outside.empty()) {
-      xi_ = z;
+      xi_ = best.z;
       // The new support: the samples on the zone's boundary (the largest distances; evaluated
       // once more, from the feet the verification left).
       std::vector<std::pair<double, std::size_t>> active;
-      const Pose o = pose(x.data());
-      for (std::size_t j : set) active.emplace_back(evaluate(samples_[j], o), j);
+      const Pose o = pose(x_.data());
+      for (std::size_t k = 0; k < set.size(); ++k) active.emplace_back(evaluate(samples_[set[k]], o), k);
       std::sort(active.rbegin(), active.rend());
       support_.clear();
-      for (const auto& [d, j] : active) {
-        if (support_.size() < options_.max_support && d >= z - 1e-6 * std::max(1.0, z)) support_.push_back(j);
+      support_weights_.clear();
+      std::vector<double> weight(set.size(), 0.0);
+      for (std::size_t i = 0; i < best.model.active.size(); ++i) weight[best.model.active[i]] = best.model.multipliers[i];
+      for (const auto& [d, k] : active) {
+        if (support_.size() < options_.max_support && d >= best.z - 1e-6 * std::max(1.0, best.z)) {
+          support_.push_back(set[k]);
+          support_weights_.push_back(weight[k]);
+        }
       }
       // Many samples looked at one by one: the reference is stale.
       if (checked_ > samples_.size() / 8 + kBlock) refresh_reference();
@@ -566,6 +418,7 @@ void MinimumZone::solve(int rounds) {
     for (std::size_t k = 0; k < std::min<std::size_t>(4, outside.size()); ++k) set.push_back(outside[k].second);
   }
   // Not settled in `rounds` (not seen): keep the last M with its true zone.
+  ++uncertified_;
   xi_ = 0;
   const Pose o = pose(x_.data());
   for (Sample& s : samples_) xi_ = std::max(xi_, evaluate(s, o));

@@ -49,12 +49,13 @@ TEST(MinimumZone, KnownZoneOfAPlanarCircleWithANormalDeviation) {
   // Ideal: circle r = 20 in z = 0. Actual: r(a) = 20 + 0.05 sin(3 a) on the full turn. The
   // best circle of the ideal's size is the ideal itself (the deviation has no first harmonic),
   // so xi = 0.05 at the end.
-  // A little more than a turn: no piece end inside.
+  // A little more than a turn: no piece end inside. Samples every 0.5 deg from 30 deg: on the
+  // deviation's peaks (30 deg + k 60 deg).
   const auto circle = [](double a) { return Vec3(20 * std::cos(a), 20 * std::sin(a), 0); };
   const IdealPath path(dense_points(circle, 0, 2.2 * kPi, 1e-7), {});
   MinimumZone zone(path);
-  for (int i = 0; i <= 3600; ++i) {
-    const double a = 0.1 + 2 * kPi * i / 3600;
+  for (int i = 0; i <= 720; ++i) {
+    const double a = kPi / 6 + 2 * kPi * i / 720;
     const double r = 20 + 0.05 * std::sin(3 * a);
     zone.add(Vec3(r * std::cos(a), r * std::sin(a), 0));
   }

@@ -74,6 +74,8 @@ class IdealPath {
   /// Bounding sphere of all points (for displacement bounds of small rigid motions).
   [[nodiscard]] const Vec3& center() const { return center_; }
   [[nodiscard]] double radius() const { return radius_; }
+  /// Spans (chords) of a piece.
+  [[nodiscard]] std::size_t spans(std::uint32_t piece) const { return pieces_[piece].q.size() - 1; }
   /// The nearest point of span `span` (between points span and span + 1) of a piece to p.
   [[nodiscard]] Foot on_span(std::uint32_t piece, std::size_t span, const Vec3& p) const;
 

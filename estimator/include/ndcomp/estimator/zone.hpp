@@ -3,10 +3,28 @@
 /// minimises xi(tau) = max over samples 0..tau of the distance from the actual tool tip to the
 /// transformed ideal path. Samples arrive one at a time; a sample inside the current zone leaves
 /// the optimum unchanged, so the minimax problem is solved again only when one falls outside, over
-/// a small support set (linear-programming steps in a trust region with Newton steps on the
-/// active set, after a Levenberg-Marquardt start while the zone is degenerate), and the result is
-/// verified over all samples so far (blocks of samples bounded at once, then each sample by its
-/// last foot, so that few exact foot computations are needed).
+/// a small support set, and the result is verified over all samples so far (blocks of samples
+/// bounded at once, then each sample by its last foot, so that few exact foot computations are
+/// needed).
+///
+/// Each solution is a sequence of convex steps: at the present M, every distance is linearised
+/// with its foot sliding along the path (|r_j + B_j dx|, exact for translations along a chord),
+/// the largest of those norms is minimised exactly (norm_minimax.hpp), and the step is taken
+/// as far as the true largest distance falls. It stops where the model proves that no step
+/// lowers the zone by more than `certificate_mm` (its dual bound): the registration is then
+/// optimal to first order, and since the distances are convex in M up to the path's curvature
+/// and the rotations' second order, the optimum found is the minimum zone. A solution from the
+/// previous M that cannot be certified is solved again from the identity.
+///
+/// Where the samples leave a motion undetermined (a straight stretch turns about itself and
+/// slides along itself; an arc turns about its axis), no distance changes with it to first
+/// order: the step's barrier holds it at 0 along it, so M stays as it was. No other bound is put
+/// on M: where the samples determine a turn only weakly (the first samples after a straight
+/// plunge), M turns as far as the zone gets smaller (up to 9 deg on the S-path's first 1,500
+/// samples, whose zone is then below 2 um).
+///
+/// A sample inside a corner of the path is at the smaller distance to either piece (not convex
+/// in M): the model is solved with each choice for the nearest such samples.
 
 #include <Eigen/Core>
 #include <array>
@@ -14,6 +32,7 @@
 #include <vector>
 
 #include "ndcomp/estimator/ideal_path.hpp"
+#include "ndcomp/estimator/norm_minimax.hpp"
 
 namespace ndcomp::est {
 
@@ -32,24 +51,13 @@ enum class Matching {
 
 struct ZoneOptions {
   Matching matching = Matching::kZone;
-  double tolerance_mm = 1e-10;  ///< a sample counts as outside the zone beyond this
+  double tolerance_mm = 1e-10;    ///< a sample counts as outside the zone beyond this
+  double certificate_mm = 1e-9;   ///< a solution is optimal when no step lowers it by more
   std::size_t max_support = 16;
-  /// Each rotation of M stays within this: a contour's registration is a small motion, and
-  /// without a bound the first samples (a short line turns freely about itself) and curves with
-  /// a symmetry (a turn by 180 deg maps them onto themselves) let M wander off.
-  double max_rotation_rad = 0.0175;
 };
 
 class MinimumZone {
  public:
-  /// A sample's residual and its first-order change with the solver's vector.
-  struct Linear {
-    double d = 0;
-    Vec3 r = Vec3::Zero();
-    Eigen::Matrix<double, 3, 6> j = Eigen::Matrix<double, 3, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();  ///< gradient of d
-  };
-
   MinimumZone(const IdealPath& path, const ZoneOptions& options = {});
 
   /// The next actual tool tip; afterwards xi() and transform() are those of samples 0..this.
@@ -61,6 +69,9 @@ class MinimumZone {
   [[nodiscard]] double xi() const { return xi_; }
   [[nodiscard]] RigidTransform transform() const;
   [[nodiscard]] std::size_t resolves() const { return resolves_; }  ///< minimax solutions run
+  /// Solutions that ended without the certificate (from the previous M and from the identity);
+  /// their zone is then an upper bound of the minimum.
+  [[nodiscard]] std::size_t uncertified() const { return uncertified_; }
   [[nodiscard]] const std::vector<std::size_t>& support() const { return support_; }
   /// Distance of sample j to the ideal path under transform m (exact foot).
   [[nodiscard]] double distance(std::size_t j, const RigidTransform& m) const;
@@ -79,25 +90,43 @@ class MinimumZone {
   };
   [[nodiscard]] Pose pose(const double* x) const;
   [[nodiscard]] Vec3 placed(const Pose& o, const Vec3& c) const;  ///< where M puts a point of the curve
-  /// Where a sample's foot is looked for: on its branch (Newton from the last foot, inside the
-  /// optimisation) or on the whole path (every distance that decides the zone).
-  enum class Search { kBranch, kWholePath };
-  /// The ideal point paired with s (its foot updated).
-  Vec3 matched(Sample& s, const Pose& o, Search search) const;
-  double evaluate(Sample& s, const Pose& o, Search search = Search::kWholePath) const;
-  Linear linearise(Sample& s, const Pose& o) const;
-  static constexpr int kRounds = 50;  ///< verification rounds of one re-solve
-  double push(const Vec3& actual);      ///< stores a sample; its distance under the current M
+  /// A sample's residual M c - p at its foot and the residual's first-order change with the
+  /// solver's vector (the foot sliding along its chord).
+  struct Linear {
+    Vec3 r = Vec3::Zero();
+    Eigen::Matrix<double, 3, 6> j = Eigen::Matrix<double, 3, 6>::Zero();
+  };
+  /// A solution over a set of samples.
+  struct Fit {
+    std::array<double, 6> x{};
+    double z = 0;          ///< the set's largest distance under x
+    bool certified = false;
+    NormMinimax model;     ///< the last linear model's solution (positions in the set)
+  };
+  /// The ideal point paired with s (its foot updated: the nearest point of the whole path).
+  Vec3 matched(Sample& s, const Pose& o) const;
+  double evaluate(Sample& s, const Pose& o) const;
+  Linear linearise(Sample& s, const Pose& o) const;  ///< at its nearest point (s.foot updated)
+  Linear linearise(const Sample& s, const Foot& foot, const Pose& o) const;  ///< at a given foot
+  /// The other linearisation of a sample whose foot lies near a corner: on the neighbouring piece.
+  struct Alternative {
+    std::size_t k = 0;  ///< in the set
+    Linear lin;
+  };
+  static constexpr std::size_t kCornerSamples = 2;
+  /// The set's samples within `reach` of a corner and of the neighbouring piece, nearest first.
+  std::vector<Alternative> alternatives(const std::vector<std::size_t>& set, const std::vector<Foot>& feet,
+                                        const std::vector<Linear>& lin, const Pose& o, double reach) const;
+  static constexpr int kRounds = 50;     ///< verification rounds of one re-solve
+  static constexpr int kMaxSteps = 100;  ///< convex steps of one solution
+  static constexpr double kMaxRadius = 1;  ///< of the steps' trust region [mm in the solver's units]
+  double push(const Vec3& actual);       ///< stores a sample; its distance under the current M
   void solve(int rounds);
-  void least_squares(const std::vector<std::size_t>& set, std::array<double, 6>& x);
-  void minimax(const std::vector<std::size_t>& set, std::array<double, 6>& x, double& z);
-  /// The largest on-branch distance of the set's samples under o, their feet into `feet` (the
-  /// samples untouched).
-  double worst_on_branch(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
-  /// The feet of an accepted trial point become the set's samples' feet.
-  void take_feet(const std::vector<std::size_t>& set, const std::vector<Foot>& feet);
+  /// The minimum zone of the set's samples, from x (their feet updated).
+  Fit fit(const std::vector<std::size_t>& set, std::array<double, 6> x, const NormMinimax* hint);
+  /// The largest distance of the set's samples under o, from the feet `feet` (updated).
+  double worst(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
   [[nodiscard]] RigidTransform from(const double* x) const;
-  [[nodiscard]] bool within_bound(const std::array<double, 6>& x) const;
   /// Consecutive samples, for bounding many at once: the largest reference distance and a
   /// sphere holding the points of the curve those distances were taken to.
   static constexpr std::size_t kBlock = 64;
@@ -121,9 +150,9 @@ class MinimumZone {
   const IdealPath& path_;
   ZoneOptions options_;
   double scale_;  ///< rotations enter the solver times this [mm]: comparable to translations
-  double rotation_bound_;  ///< max_rotation_rad in the solver's units
   std::vector<Sample> samples_;
   std::vector<std::size_t> support_;
+  std::vector<double> support_weights_;  ///< their multipliers in the last solution
   std::array<double, 6> x_{};  ///< current M: rotations (times scale_) about the path's centre, T
   std::array<double, 6> reference_x_{};    ///< the M of the reference distances
   std::vector<Block> blocks_;              ///< of samples 0 .. kBlock * blocks_.size() - 1
@@ -131,6 +160,7 @@ class MinimumZone {
   std::size_t checked_ = 0;                ///< samples the last verification bounded one by one
   double xi_ = 0;
   std::size_t resolves_ = 0;
+  std::size_t uncertified_ = 0;
 };
 
 }  // namespace ndcomp::est

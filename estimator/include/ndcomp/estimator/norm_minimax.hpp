@@ -1,0 +1,57 @@
+#pragma once
+/// min over y of max_j |a_j + B_j y|: the largest of several Euclidean norms of affine functions
+/// made as small as it gets, a convex problem (a second-order cone program). The minimum-zone
+/// registration solves it at every step (its linear model at the present transform); it is
+/// general and small (y of at most 6 components, a few dozen terms), so it is solved here by a
+/// primal log-barrier method with damped Newton steps (the barrier -log(t^2 - |u|^2) is
+/// self-concordant: the damped step never leaves the cone and always descends), and the result
+/// carries a lower bound from a dual feasible point: the certificate that no y does better.
+
+#include <Eigen/Core>
+#include <limits>
+#include <vector>
+
+namespace ndcomp::est {
+
+/// Up to 6 unknowns, with no allocation.
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using TermMatrix = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 6>;
+
+/// One term |a + B y| of the maximum.
+struct NormTerm {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  TermMatrix b;
+};
+
+struct NormMinimaxOptions {
+  /// y stays within |y| <= radius (a trust region; its barrier also holds y at 0 along the
+  /// directions no term depends on). Infinite: no bound, and then the B_j stacked must have
+  /// full column rank (else y would not be bounded).
+  double radius = std::numeric_limits<double>::infinity();
+  double gap = 1e-11;          ///< stop where value - lower_bound is below this
+  double barrier_growth = 30;   ///< the barrier's weight grows by this between centrings
+  double polish_gap = 1e-1;    ///< relative gap from which the active terms' Newton polish is tried
+  double warm_slack = 1e-3;    ///< a warm start's first bound is this much above the largest norm
+  int max_newton_steps = 600;  ///< in all (not seen reached on the registrations)
+};
+
+struct NormMinimax {
+  SmallVector y;
+  double value = 0;        ///< max_j |a_j + B_j y| at y
+  /// No y gives less, within the radius or not: -sum v_j . a_j for v with sum |v_j| <= 1 and
+  /// sum B_j^T v_j = 0 (a dual feasible point).
+  double lower_bound = 0;
+  int newton_steps = 0;
+  /// The terms at the maximum and their multipliers (empty where the barrier ended it): a
+  /// nearby problem starts from them.
+  std::vector<std::size_t> active;
+  std::vector<double> multipliers;
+  [[nodiscard]] double gap() const { return value - lower_bound; }
+};
+
+/// Every term's B has the same number of columns. `start`: the solution of a nearby problem
+/// with the same terms (its active terms are tried first, by Newton steps alone).
+[[nodiscard]] NormMinimax minimize_max_norm(const std::vector<NormTerm>& terms, const NormMinimaxOptions& options = {},
+                                            const NormMinimax* start = nullptr);
+
+}  // namespace ndcomp::est

@@ -1,0 +1,97 @@
+// The minimax of norms against cases with a known answer and against sampled points, with its
+// dual bound never above the optimum.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "ndcomp/estimator/norm_minimax.hpp"
+
+namespace ndcomp::est {
+namespace {
+
+/// |p_j - y| for points p_j (a_j = p_j, B_j = -I): the smallest ball around the points.
+std::vector<NormTerm> ball_around(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<NormTerm> terms;
+  for (const Eigen::Vector3d& p : points) {
+    NormTerm t;
+    t.a = p;
+    t.b = -TermMatrix::Identity(3, 3);
+    terms.push_back(t);
+  }
+  return terms;
+}
+
+TEST(NormMinimax, SmallestBallOfATetrahedronIsItsCircumsphere) {
+  // A regular tetrahedron of edge 2 sqrt(2), moved off the origin: centre (1, 2, 3), radius sqrt(3).
+  const Eigen::Vector3d c(1, 2, 3);
+  const NormMinimax r = minimize_max_norm(ball_around({c + Eigen::Vector3d(1, 1, 1), c + Eigen::Vector3d(1, -1, -1),
+                                                       c + Eigen::Vector3d(-1, 1, -1), c + Eigen::Vector3d(-1, -1, 1)}));
+  EXPECT_NEAR((r.y - c).norm(), 0, 1e-9);
+  EXPECT_NEAR(r.value, std::sqrt(3.0), 1e-12);
+  EXPECT_LE(r.lower_bound, std::sqrt(3.0) + 1e-15);
+  EXPECT_LE(r.gap(), 1e-11);
+}
+
+TEST(NormMinimax, AnInnerPointDoesNotMoveTheBallOfTwo) {
+  // Two points 4 apart and one between them: the ball is the pair's, radius 2.
+  const NormMinimax r = minimize_max_norm(
+      ball_around({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0, 0), Eigen::Vector3d(1, 0.5, 0)}),
+      NormMinimaxOptions{.radius = 100});
+  EXPECT_NEAR((r.y - Eigen::Vector3d(2, 0, 0)).norm(), 0, 1e-9);
+  EXPECT_NEAR(r.value, 2, 1e-12);
+  EXPECT_LE(r.gap(), 1e-11);
+  // The two ends are the active terms, with equal multipliers.
+  ASSERT_EQ(r.active.size(), 2U);
+  EXPECT_NEAR(r.multipliers[0], 0.5, 1e-9);
+}
+
+TEST(NormMinimax, NoSampledPointBeatsTheSolutionAndTheBoundHolds) {
+  // Residuals in planes (rank-2 terms, as the registration's), six unknowns; the optimum found
+  // is compared with 20,000 random points near it and with the bound.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0, 1);
+  for (int trial = 0; trial < 8; ++trial) {
+    std::vector<NormTerm> terms(static_cast<std::size_t>(5 + 3 * trial));
+    for (NormTerm& t : terms) {
+      t.a = 0.05 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+      t.b = TermMatrix::Zero(3, 6);
+      for (Eigen::Index i = 0; i < 3; ++i) {
+        for (Eigen::Index j = 0; j < 6; ++j) t.b(i, j) = normal(rng);
+      }
+      const Eigen::Vector3d u = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+      t.a -= u * u.dot(t.a);
+      t.b -= u * (u.transpose() * t.b);
+    }
+    const NormMinimax r = minimize_max_norm(terms, NormMinimaxOptions{.radius = 10});
+    EXPECT_LE(r.gap(), 1e-11) << trial;
+    EXPECT_LE(r.lower_bound, r.value + 1e-15) << trial;
+    double best_sampled = std::numeric_limits<double>::infinity();
+    std::uniform_real_distribution<double> offset(-1e-3, 1e-3);
+    for (int k = 0; k < 20000; ++k) {
+      SmallVector y = r.y;
+      for (Eigen::Index i = 0; i < 6; ++i) y[i] += offset(rng);
+      double v = 0;
+      for (const NormTerm& t : terms) v = std::max(v, (t.a + t.b * y).norm());
+      best_sampled = std::min(best_sampled, v);
+    }
+    EXPECT_GE(best_sampled, r.lower_bound) << trial;
+    EXPECT_GE(best_sampled, r.value - 1e-12) << trial;
+  }
+}
+
+TEST(NormMinimax, ADirectionNoTermSeesStaysAtZero) {
+  // y has 4 components, the terms depend on the first 3 only: the ball's barrier holds the 4th.
+  std::vector<NormTerm> terms = ball_around({Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 0, 0)});
+  for (NormTerm& t : terms) {
+    t.b.conservativeResize(3, 4);
+    t.b.col(3).setZero();
+  }
+  const NormMinimax r = minimize_max_norm(terms, NormMinimaxOptions{.radius = 1});
+  EXPECT_NEAR(r.value, 1, 1e-12);
+  EXPECT_NEAR(r.y[3], 0, 1e-12);
+  EXPECT_LE(r.gap(), 1e-11);
+}
+
+}  // namespace
+}  // namespace ndcomp::est
