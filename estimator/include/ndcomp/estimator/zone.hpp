@@ -24,7 +24,7 @@
 /// samples, whose zone is then below 2 um).
 ///
 /// A sample inside a corner of the path is at the smaller distance to either piece (not convex
-/// in M): the model is solved with each choice for the nearest such samples.
+/// in M): the model is solved with each choice for the nearest such sample.
 
 #include <Eigen/Core>
 #include <array>
@@ -113,7 +113,7 @@ class MinimumZone {
     std::size_t k = 0;  ///< in the set
     Linear lin;
   };
-  static constexpr std::size_t kCornerSamples = 2;
+  static constexpr std::size_t kCornerSamples = 1;
   /// The set's samples within `reach` of a corner and of the neighbouring piece, nearest first.
   std::vector<Alternative> alternatives(const std::vector<std::size_t>& set, const std::vector<Foot>& feet,
                                         const std::vector<Linear>& lin, const Pose& o, double reach) const;
