@@ -232,6 +232,27 @@ bool polish(const std::vector<NormTerm>& terms, std::vector<std::size_t> active,
   return false;
 }
 
+/// The terms the barrier's dual at z weighs (sigma_j = 2 t / (s w_j) above 1 % of the largest),
+/// with their weights: the active terms' guess.
+void weighted_terms(const std::vector<NormTerm>& terms, const Point& z, double s, std::vector<std::size_t>& active,
+                    std::vector<double>& weights) {
+  const Eigen::Index n = z.size() - 1;
+  const double t = z[n];
+  std::vector<double> sigma(terms.size());
+  for (std::size_t j = 0; j < terms.size(); ++j) {
+    sigma[j] = 2 * t / (s * (t * t - (terms[j].a + terms[j].b * z.head(n)).squaredNorm()));
+  }
+  const double heaviest = *std::max_element(sigma.begin(), sigma.end());
+  active.clear();
+  weights.clear();
+  for (std::size_t j = 0; j < terms.size(); ++j) {
+    if (sigma[j] > 1e-2 * heaviest) {
+      active.push_back(j);
+      weights.push_back(sigma[j]);
+    }
+  }
+}
+
 }  // namespace
 
 NormMinimax minimize_max_norm(const std::vector<NormTerm>& terms, const NormMinimaxOptions& options,
@@ -289,44 +310,16 @@ NormMinimax minimize_max_norm(const std::vector<NormTerm>& terms, const NormMini
     if (out.gap() <= polish_at * out.value) {
       polish_at = out.gap() / (100 * out.value);
       std::vector<std::size_t> active;
-      std::vector<double> weight;
-      const double t = z[n];
-      double heaviest = 0;
-      for (const NormTerm& k : terms) heaviest = std::max(heaviest, 2 * t / (s * (t * t - (k.a + k.b * y).squaredNorm())));
-      for (std::size_t j = 0; j < terms.size(); ++j) {
-        const double sigma = 2 * t / (s * (t * t - (terms[j].a + terms[j].b * y).squaredNorm()));
-        if (sigma > 1e-2 * heaviest) {
-          active.push_back(j);
-          weight.push_back(sigma);
-        }
-      }
+      std::vector<double> weights;
+      weighted_terms(terms, z, s, active, weights);
       NormMinimax polished = out;
       polished.y = y;
       polished.value = value;
-      if (polish(terms, active, weight, options.radius, polished) && polished.gap() <= options.gap) {
-        polished.newton_steps = out.newton_steps;
-        return polished;
-      }
+      if (polish(terms, active, weights, options.radius, polished) && polished.gap() <= options.gap) return polished;
     }
     s *= options.barrier_growth;
   }
-  // The terms the barrier's dual weighs, for the next nearby problem.
-  if (out.active.empty()) {
-    const double t = z[n];
-    const SmallVector y = z.head(n);
-    std::vector<double> sigma(terms.size());
-    double heaviest = 0;
-    for (std::size_t j = 0; j < terms.size(); ++j) {
-      sigma[j] = 2 * t / (s * (t * t - (terms[j].a + terms[j].b * y).squaredNorm()));
-      heaviest = std::max(heaviest, sigma[j]);
-    }
-    for (std::size_t j = 0; j < terms.size(); ++j) {
-      if (sigma[j] > 1e-2 * heaviest) {
-        out.active.push_back(j);
-        out.multipliers.push_back(sigma[j]);
-      }
-    }
-  }
+  weighted_terms(terms, z, s, out.active, out.multipliers);  // for the next nearby problem
   return out;
 }
 

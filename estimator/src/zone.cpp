@@ -1,6 +1,5 @@
 #include "ndcomp/estimator/zone.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -263,7 +262,7 @@ MinimumZone::Fit MinimumZone::fit(const std::vector<std::size_t>& set, std::arra
   std::array<NormMinimax, std::size_t{1} << kCornerSamples> last;
   if (hint != nullptr) last.fill(*hint);
   for (int step = 0; step < kMaxSteps; ++step) {
-    // The linear model at x: each distance |r_j + B_j dx|, and what the set determines.
+    // The linear model at x: each distance |r_j + B_j dx|.
     const Pose o = pose(out.x.data());
     out.z = 0;
     for (std::size_t k = 0; k < set.size(); ++k) {
@@ -272,8 +271,6 @@ MinimumZone::Fit MinimumZone::fit(const std::vector<std::size_t>& set, std::arra
       lin[k] = linearise(s, o);
       feet[k] = s.foot;
       out.z = std::max(out.z, lin[k].r.norm());
-    }
-    for (std::size_t k = 0; k < set.size(); ++k) {
       terms[k].a = lin[k].r;
       terms[k].b = lin[k].j;
     }
@@ -374,8 +371,6 @@ void MinimumZone::solve(int rounds) {
   Fit previous;
   for (int round = 0; round < rounds; ++round) {
     ++resolves_;
-    // From the last M; where that cannot be certified (a poor start far from the optimum),
-    // from the identity too, and the better of the two.
     // The last support's multipliers start the model's active terms (the new sample's too).
     NormMinimax hint;
     for (std::size_t k = 0; k < set.size(); ++k) {
@@ -383,6 +378,8 @@ void MinimumZone::solve(int rounds) {
       // (the new sample: beyond the maximum now, so active with a share)
       hint.multipliers.push_back(k < support_weights_.size() ? support_weights_[k] : 1.0 / static_cast<double>(set.size()));
     }
+    // From the last M; where that cannot be certified (a poor start far from the optimum),
+    // from the identity too, and the better of the two.
     Fit best = fit(set, x_, round == 0 ? &hint : &previous.model);
     if (!best.certified) {
       const Fit fresh = fit(set, {}, nullptr);

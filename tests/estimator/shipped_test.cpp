@@ -6,13 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "brute_force.hpp"
 #include "ndcomp/estimator/estimate.hpp"
-#include "ndcomp/predictor/path.hpp"
-#include "ndcomp/predictor/simulate.hpp"
-#include "test_support.hpp"
+#include "shipped_piece.hpp"
 
 namespace ndcomp::est {
 namespace {
@@ -23,18 +20,9 @@ struct Measured {
 };
 
 Measured measure(const char* name) {
-  const kin::Machine m = *kin::load_machine("ab-table").machine;
-  test::Resolved r =
-      test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc")));
-  EXPECT_TRUE(r.ok()) << r.messages();
-  ToolSamples s;
-  const auto summary = pred::simulate(r.parsed.program, r.tp(), m, [&](const kin::TraceSample& t) {
-    if (!t.rapid) s.add(t);
-  });
-  EXPECT_TRUE(summary);
-  const auto path = pred::build_path(r.parsed.program, r.tp(), m);
-  EXPECT_TRUE(path);
-  const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
+  const ShippedPiece piece = shipped_piece(name);
+  const ToolSamples& s = piece.samples;
+  const pred::ProgrammedPath& programmed = piece.programmed;
   const IdealPath ideal(programmed.tips, programmed.axes, {}, programmed.breaks);
   const Estimate e = estimate(ideal, s);
   Measured out;

@@ -10,43 +10,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <nlopt.hpp>
 #include <random>
 
 #include "ndcomp/estimator/estimate.hpp"
-#include "ndcomp/predictor/path.hpp"
-#include "ndcomp/predictor/simulate.hpp"
-#include "test_support.hpp"
+#include "shipped_piece.hpp"
 
 namespace ndcomp::est {
 namespace {
-
-struct Piece {
-  std::vector<Vec3> actual;           ///< tool tips of the trace, feed moves only
-  std::vector<Vec3> tips;             ///< the programmed path's densified points
-  std::vector<std::size_t> breaks;    ///< where the path does not run from the point before
-};
-
-Piece shipped(const char* name) {
-  const kin::Machine m = *kin::load_machine("ab-table").machine;
-  test::Resolved r =
-      test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc")));
-  EXPECT_TRUE(r.ok()) << r.messages();
-  Piece p;
-  ToolSamples s;
-  EXPECT_TRUE(pred::simulate(r.parsed.program, r.tp(), m, [&](const kin::TraceSample& t) {
-    if (!t.rapid) s.add(t);
-  }));
-  p.actual = s.actual;
-  const auto path = pred::build_path(r.parsed.program, r.tp(), m);
-  EXPECT_TRUE(path);
-  const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
-  p.tips = programmed.tips;
-  p.breaks = programmed.breaks;
-  return p;
-}
 
 Eigen::Matrix3d rotation(double a, double b, double g) {
   return (Eigen::AngleAxisd(g, Vec3::UnitZ()) * Eigen::AngleAxisd(b, Vec3::UnitY()) *
@@ -66,11 +38,13 @@ Vec3 nearest_on(const Vec3& a, const Vec3& b, const Vec3& q) {
 /// gradient: it is the nearest, so its own motion is of second order).
 class IndependentZone {
  public:
-  IndependentZone(const Piece& piece, std::size_t tau) : p_(piece.actual.begin(), piece.actual.begin() + tau + 1) {
-    std::vector<bool> broken(piece.tips.size(), false);
-    for (std::size_t b : piece.breaks) broken[b] = true;
-    for (std::size_t i = 1; i < piece.tips.size(); ++i) {
-      if (!broken[i]) segments_.emplace_back(piece.tips[i - 1], piece.tips[i]);
+  IndependentZone(const ShippedPiece& piece, std::size_t tau)
+      : p_(piece.samples.actual.begin(), piece.samples.actual.begin() + static_cast<std::ptrdiff_t>(tau) + 1) {
+    const std::vector<Vec3>& tips = piece.programmed.tips;
+    std::vector<bool> broken(tips.size(), false);
+    for (std::size_t b : piece.programmed.breaks) broken[b] = true;
+    for (std::size_t i = 1; i < tips.size(); ++i) {
+      if (!broken[i]) segments_.emplace_back(tips[i - 1], tips[i]);
     }
     o_ = Vec3::Zero();
     for (const Vec3& q : p_) o_ += q;
@@ -219,14 +193,15 @@ class IndependentZone {
 // the S, by up to 1.2e-4 mm; README). The old solver fell by 0.12 mm.
 TEST(ZoneOptimum, EverySamplesZoneIsTheIndependentMinimumZone) {
   for (const char* name : {"s-path", "butterfly"}) {
-    const Piece piece = shipped(name);
-    const IdealPath ideal(piece.tips, {}, {}, piece.breaks);
+    const ShippedPiece piece = shipped_piece(name);
+    const std::vector<Vec3>& actual = piece.samples.actual;
+    const IdealPath ideal(piece.programmed.tips, {}, {}, piece.programmed.breaks);
     MinimumZone zone(ideal);
-    const std::size_t n = piece.actual.size(), checks = 20;
+    const std::size_t n = actual.size(), checks = 20;
     std::size_t next = 0;
     double largest_fall = 0, before = 0;
     for (std::size_t tau = 0; tau < n; ++tau) {
-      zone.add(piece.actual[tau]);
+      zone.add(actual[tau]);
       if (before > 0.002) largest_fall = std::max(largest_fall, before - zone.xi());
       before = zone.xi();
       if (tau != (n - 1) * (next + 1) / checks) continue;
