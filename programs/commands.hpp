@@ -14,6 +14,7 @@ Runner add_compensate_command(CLI::App& app);
 Runner add_diff_command(CLI::App& app);
 Runner add_estimate_command(CLI::App& app);
 Runner add_identify_command(CLI::App& app);
+Runner add_machine_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
 Runner add_simulate_command(CLI::App& app);
 Runner add_testpiece_command(CLI::App& app);

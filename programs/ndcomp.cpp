@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   const Runner diff = add_diff_command(app);
   const Runner estimate = add_estimate_command(app);
   const Runner identify = add_identify_command(app);
+  const Runner machine = add_machine_command(app);
   const Runner report = add_report_command(app);
   const Runner simulate = add_simulate_command(app);
   const Runner testpiece = add_testpiece_command(app);
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("diff")) return diff();
     if (app.got_subcommand("estimate")) return estimate();
     if (app.got_subcommand("identify")) return identify();
+    if (app.got_subcommand("machine")) return machine();
     if (app.got_subcommand("report")) return report();
     if (app.got_subcommand("simulate")) return simulate();
     if (app.got_subcommand("testpiece")) return testpiece();

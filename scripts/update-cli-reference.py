@@ -6,13 +6,20 @@ import sys
 
 exe = sys.argv[1] if len(sys.argv) > 1 else "build/programs/ndcomp"
 readme = open("README.md").read()
-top = subprocess.run([exe, "--help"], capture_output=True, text=True, check=True).stdout
-commands = re.findall(r"^  (\w+)\s", top.split("Subcommands:")[1], re.M)
 blocks = []
-for cmd in [""] + [c + " " for c in commands]:
+
+
+def add(cmd):
+    """The help of `ndcomp CMD`, then of each of its subcommands."""
     out = subprocess.run([exe] + cmd.split() + ["--help"], capture_output=True, text=True,
                          check=True).stdout.rstrip("\n")
     blocks.append(f"```text\n$ ndcomp {cmd}--help\n{out}\n```")
+    if "Subcommands:" in out:
+        for sub in re.findall(r"^  (\w+)\s", out.split("Subcommands:")[1], re.M):
+            add(cmd + sub + " ")
+
+
+add("")
 start = readme.index("```text\n$ ndcomp --help")
 end = readme.index("\n## ", start)
 readme = readme[:start] + "\n\n".join(blocks) + "\n" + readme[end:]

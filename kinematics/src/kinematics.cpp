@@ -6,8 +6,10 @@
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 #include <unsupported/Eigen/AutoDiff>
 
 #include "ndcomp/core/units.hpp"
@@ -174,6 +176,46 @@ ToolPose forward(const Machine& m, const JointVector& q) {
   ToolPose p;
   forward_t<double>(m, q, p.tip, p.axis);
   return p;
+}
+
+Reach reach(const Machine& m) {
+  Reach r;
+  const auto [first, second] = m.rotary_axes;
+  for (const int a : {first, second}) {
+    if (a >= 0 && !m.limits[a].continuous) r.rotary_pose[a] = std::clamp(0.0, m.limits[a].min, m.limits[a].max);
+  }
+  r.tip_min.setConstant(INFINITY);
+  r.tip_max.setConstant(-INFINITY);
+  for (int corner = 0; corner < 8; ++corner) {
+    JointVector q = r.rotary_pose;
+    for (int i = kX; i <= kZ; ++i) {
+      if (m.has_axis[i]) q[i] = (corner >> i) & 1 ? m.limits[i].max : m.limits[i].min;
+    }
+    const Eigen::Vector3d tip = forward(m, q).tip;
+    r.tip_min = r.tip_min.cwiseMin(tip);
+    r.tip_max = r.tip_max.cwiseMax(tip);
+  }
+  // Every degree of each rotary axis' range, its limits included.
+  auto angles = [&](int a) {
+    std::vector<double> out{0.0};
+    if (a < 0) return out;
+    const AxisLimits& l = m.limits[a];
+    const double lo = l.continuous ? -std::numbers::pi : l.min, hi = l.continuous ? std::numbers::pi : l.max;
+    const int steps = std::max(1, static_cast<int>(std::ceil(units::rad_to_deg(hi - lo))));
+    out.clear();
+    for (int k = 0; k <= steps; ++k) out.push_back(lo + (hi - lo) * k / steps);
+    return out;
+  };
+  for (const double f1 : angles(first)) {
+    for (const double f2 : angles(second)) {
+      JointVector q = JointVector::Zero();
+      if (first >= 0) q[first] = f1;
+      if (second >= 0) q[second] = f2;
+      const double z = std::clamp(forward(m, q).axis.z(), -1.0, 1.0);
+      r.largest_tilt_rad = std::max(r.largest_tilt_rad, std::acos(z));
+    }
+  }
+  return r;
 }
 
 JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip) {

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <toml++/toml.h>
 
 #include "ndcomp/core/files.hpp"
@@ -469,14 +470,30 @@ MachineResult parse_machine(const std::string& file, const std::string& text) {
   return r;
 }
 
+namespace {
+std::string shipped_machine_names() {
+  std::string names;
+  for (const auto& [name, text] : builtin_machines()) names += (names.empty() ? "" : ", ") + name;
+  return names;
+}
+}  // namespace
+
 MachineResult load_machine(const std::string& path_or_name) {
   for (const auto& [name, text] : builtin_machines()) {
     if (name == path_or_name) return parse_machine("<built-in " + name + ">", text);
   }
   auto text = read_file(path_or_name);
   if (!text) {
+    // A bare word that names no file was meant as a shipped machine's name.
+    const bool bare_name = path_or_name.find('/') == std::string::npos &&
+                           !path_or_name.ends_with(".toml") && !std::filesystem::exists(path_or_name);
+    const std::string message =
+        bare_name ? fmt::format("no shipped machine is named '{}' and no file has that name; the shipped "
+                                "machines are {} ('ndcomp machine list')",
+                                path_or_name, shipped_machine_names())
+                  : text.error().substr(text.error().find("error: ") + 7);
     MachineResult r;
-    r.diagnostics.push_back({Severity::kError, path_or_name, {}, text.error().substr(text.error().find("error: ") + 7)});
+    r.diagnostics.push_back({Severity::kError, path_or_name, {}, message});
     return r;
   }
   return parse_machine(path_or_name, *text);

@@ -252,5 +252,25 @@ TEST(Kinematics, NonUnitToolAxisIsRefused) {
   EXPECT_NE(s.error().find("is not a unit vector"), std::string::npos);
 }
 
+
+TEST(Kinematics, ReachOfTheAbTableAndTheForkHead) {
+  // ab-table, no offsets: the tip is at (X, Y, -L - Z) in the workpiece frame; its tool axis is
+  // Rot_y(-B) Rot_x(-A) e_z, cos tilt = cos A cos B: B = 180 deg turns the workpiece over.
+  const Machine ab = builtin("ab-table");
+  const Reach r = reach(ab);
+  EXPECT_TRUE(r.rotary_pose.isZero());
+  const double lz = ab.tool_length_mm;
+  EXPECT_TRUE(r.tip_min.isApprox(Eigen::Vector3d(ab.limits[kX].min, ab.limits[kY].min, -lz - ab.limits[kZ].max)));
+  EXPECT_TRUE(r.tip_max.isApprox(Eigen::Vector3d(ab.limits[kX].max, ab.limits[kY].max, -lz - ab.limits[kZ].min)));
+  EXPECT_NEAR(r.largest_tilt_rad, std::numbers::pi, 1e-9);
+  // Fork head: tip (X, Y, Z - 150 - L) at B = C = 0; the tool axis tilts by |B| <= 105 deg.
+  const Machine hh = builtin("head-head");
+  const Reach h = reach(hh);
+  const double below = 150 + hh.tool_length_mm;
+  EXPECT_TRUE(h.tip_min.isApprox(Eigen::Vector3d(hh.limits[kX].min, hh.limits[kY].min, hh.limits[kZ].min - below)));
+  EXPECT_TRUE(h.tip_max.isApprox(Eigen::Vector3d(hh.limits[kX].max, hh.limits[kY].max, hh.limits[kZ].max - below)));
+  EXPECT_NEAR(h.largest_tilt_rad, units::deg_to_rad(105), 1e-9);
+}
+
 }  // namespace
 }  // namespace ndcomp::kin

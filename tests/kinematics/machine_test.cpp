@@ -1,7 +1,9 @@
 // Machine files: the shipped ones load; broken ones give their documented diagnostic.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -139,6 +141,23 @@ TEST(Machine, MissingFileIsAnError) {
   const MachineResult r = load_machine("/no/such/machine.toml");
   ASSERT_FALSE(r.machine);
   EXPECT_EQ(r.diagnostics[0].format(), "/no/such/machine.toml: error: cannot open: No such file or directory");
+}
+
+TEST(Machine, UnknownNameListsTheShippedMachines) {
+  // The names are those of the files in machines/, as they lie on disk.
+  std::vector<std::string> shipped;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(NDCOMP_SOURCE_DIR) / "machines")) {
+    shipped.push_back(e.path().stem().string());
+  }
+  std::sort(shipped.begin(), shipped.end());
+  ASSERT_EQ(shipped.size(), 5u);
+  const MachineResult r = load_machine("nosuch");
+  ASSERT_FALSE(r.machine);
+  ASSERT_EQ(r.diagnostics.size(), 1u);
+  EXPECT_EQ(r.diagnostics[0].format(),
+            fmt::format("nosuch: error: no shipped machine is named 'nosuch' and no file has that name; "
+                        "the shipped machines are {} ('ndcomp machine list')",
+                        fmt::join(shipped, ", ")));
 }
 
 

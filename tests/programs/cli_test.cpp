@@ -1,14 +1,17 @@
 // The ndcomp executable as a user runs it: exit codes, stdout/stderr, output files.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/kinematics/machine.hpp"
@@ -57,6 +60,106 @@ class Cli : public ::testing::Test {
 };
 
 constexpr const char* kExample = "examples/five_axis_demo.nc";
+
+std::vector<std::string> shipped_machine_files() {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(fs::path(NDCOMP_SOURCE_DIR) / "machines")) names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST_F(Cli, UnknownMachineNameListsTheShippedOnes) {
+  const RunResult r = ndcomp(fmt::format("simulate {} -m nosuch -o '{}'", kExample, path("t.csv")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, fmt::format("nosuch: error: no shipped machine is named 'nosuch' and no file has that name; the "
+                               "shipped machines are {} ('ndcomp machine list')\n",
+                               fmt::join(shipped_machine_files(), ", ")));
+  EXPECT_FALSE(fs::exists(path("t.csv")));
+}
+
+TEST_F(Cli, MachineListHasALinePerShippedMachine) {
+  const RunResult r = ndcomp("machine list");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::string expected;
+  for (const std::string& name : shipped_machine_files()) {
+    // The description as the file gives it.
+    const std::string text = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "machines" / (name + ".toml"));
+    const std::size_t at = text.find("\ndescription = \"") + 16;
+    expected += fmt::format("{:<12}{}{}\n", name, text.substr(at, text.find('"', at) - at),
+                            name == "ab-table" ? " (default)" : "");
+  }
+  EXPECT_EQ(r.out, expected);
+}
+
+TEST_F(Cli, MachineCheckPassesTheShippedAndLocatesWhatIsWrong) {
+  for (const std::string& name : shipped_machine_files()) {
+    const RunResult r = ndcomp(fmt::format("machine check machines/{}.toml", name));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(fmt::format("machines/{}.toml: machine {} is valid: axes X Y Z", name, name)),
+              std::string::npos) << r.out;
+  }
+  // What the reader refuses (the catalogue's message) ...
+  const std::string bad = fmt::format("{}/bad_machines/bad_direction.toml", NDCOMP_TEST_DATA_DIR);
+  const std::string first_line = test::slurp(bad).substr(0, test::slurp(bad).find('\n'));  // # error: L:C: message
+  RunResult r = ndcomp(fmt::format("machine check '{}'", bad));
+  EXPECT_EQ(r.code, 1);
+  const std::string located = first_line.substr(first_line.find("error: ") + 7);
+  const std::size_t colon = located.find(": ");
+  EXPECT_NE(r.err.find(fmt::format("{}:{}: error: {}\n", bad, located.substr(0, colon), located.substr(colon + 2))),
+            std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  // ... what only the predictor reads (a servo key) ...
+  std::string text = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "machines/ab-table.toml");
+  const std::size_t gain = text.find("position_gain = 35");
+  ASSERT_NE(gain, std::string::npos);
+  const auto line_col = [&](std::size_t offset) {
+    const std::size_t line = static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n')) + 1;
+    return fmt::format("{}:{}", line, offset - text.rfind('\n', offset));
+  };
+  write("m.toml", std::string(text).replace(gain, 18, "position_gain = -35"));
+  r = ndcomp(fmt::format("machine check '{}'", path("m.toml")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, fmt::format("{}:{}: error: axes.X.servo.position_gain: must be positive [1/s], got -35\n",
+                               path("m.toml"), line_col(gain + 16)));
+  // ... and a drive whose discrete loop cannot settle.
+  write("m.toml", std::string(text).replace(gain, 18, "position_gain = 1e9"));
+  r = ndcomp(fmt::format("machine check '{}'", path("m.toml")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(fmt::format("{}:{}: error: axes.X.servo: the drive's loop does not settle", path("m.toml"),
+                                   line_col(gain + 16))),
+            std::string::npos) << r.err;
+}
+
+TEST_F(Cli, MachineShowGivesTheFileValuesAndTheToolPoseAtAPose) {
+  RunResult r = ndcomp("machine show ab-table --pose X10 Y20 Z-5 A30 B45");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("workpiece chain: base -> translate z by Z -> rotate x by A -> rotate y by B\n"), std::string::npos);
+  EXPECT_NE(r.out.find("  A      -120.0000    120.0000     90.0000      360.0000   3600.0000  deg, deg/s"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n  position_gain             1/s                       35         35         35         25         25\n"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n  backlash                  mm | deg                   0          0          0      0.003      0.003\n"),
+            std::string::npos) << r.out;
+  // The paper's ab-table by hand: P_w = Ry(B)^T Rx(A)^T ((X, Y, -L) - (0, 0, Z)), axis = Ry(B)^T Rx(A)^T e_z.
+  const double a = 30 * std::numbers::pi / 180, b = 45 * std::numbers::pi / 180;
+  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()) *
+                                Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY())).toRotationMatrix().transpose();
+  const Eigen::Vector3d tip = turn * Eigen::Vector3d(10, 20, -100 + 5), axis = turn * Eigen::Vector3d::UnitZ();
+  EXPECT_NE(r.out.find(fmt::format("\npose X10 Y20 Z-5 A30 B45: tool tip ({:.4f}, {:.4f}, {:.4f}) mm, tool axis "
+                                   "({:.6f}, {:.6f}, {:.6f}) in the workpiece frame\n",
+                                   tip.x(), tip.y(), tip.z(), axis.x(), axis.y(), axis.z())),
+            std::string::npos) << r.out;
+  r = ndcomp("machine show ab-table --pose A130");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("in the workpiece frame; A 130.0000 deg is outside its limits -120.0000 .. 120.0000 deg\n"),
+            std::string::npos) << r.out;
+  for (const char* bad : {"C10", "A1 A2", "Q1", "X1e999", "X"}) {
+    r = ndcomp(fmt::format("machine show ab-table --pose {}", bad));
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find("ndcomp machine show: error: --pose: "), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << bad;
+  }
+}
 
 TEST_F(Cli, CheckPrintsASummary) {
   const RunResult r = ndcomp(fmt::format("check {}", kExample));
@@ -163,17 +266,10 @@ TEST_F(Cli, OutputsDoNotDependOnTheThreadCount) {
 
 TEST_F(Cli, ReadmeCliReferenceMatchesHelp) {
   const std::string readme = test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "README.md");
-  // Every subcommand that `ndcomp --help` lists (scripts/update-cli-reference.py rewrites it).
+  // Every subcommand that a --help lists, and theirs (scripts/update-cli-reference.py rewrites it).
   std::vector<std::string> commands{""};
-  const std::string top = ndcomp("--help").out;
-  std::size_t at = top.find("Subcommands:");
-  ASSERT_NE(at, std::string::npos);
-  while ((at = top.find("\n  ", at)) != std::string::npos) {
-    at += 3;
-    commands.push_back(top.substr(at, top.find(' ', at) - at) + " ");
-  }
-  EXPECT_GE(commands.size(), 6u);
-  for (const std::string& cmd : commands) {
+  for (std::size_t next = 0; next < commands.size(); ++next) {
+    const std::string cmd = commands[next];
     const RunResult r = ndcomp(cmd + "--help");
     ASSERT_EQ(r.code, 0);
     std::string help = r.out;
@@ -181,7 +277,13 @@ TEST_F(Cli, ReadmeCliReferenceMatchesHelp) {
     const std::string block = fmt::format("$ ndcomp {}--help\n{}\n```", cmd, help);
     EXPECT_NE(readme.find(block), std::string::npos)
         << "README's CLI reference is out of date for 'ndcomp " << cmd << "--help':\n" << block;
+    std::size_t at = help.find("Subcommands:");
+    while (at != std::string::npos && (at = help.find("\n  ", at)) != std::string::npos) {
+      at += 3;
+      commands.push_back(cmd + help.substr(at, help.find(' ', at) - at) + " ");
+    }
   }
+  EXPECT_GE(commands.size(), 13u);
 }
 
 TEST_F(Cli, CheckJsonSummaryAndDiagnostics) {

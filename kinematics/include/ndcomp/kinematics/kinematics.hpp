@@ -28,6 +28,19 @@ Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVecto
 /// exact, since with the rotary axes held the tip moves affinely with the linear axes.
 JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip);
 
+/// What a user can check of the chains against the machine itself.
+struct Reach {
+  /// The rotary axes' pose the box holds at: each at 0, or at its limit nearest 0.
+  JointVector rotary_pose = JointVector::Zero();
+  /// The tool tip's box over the linear axes' limits at that pose, in the workpiece frame [mm]
+  /// (exact: with the rotary axes held the tip moves affinely, so the corners bound it).
+  Eigen::Vector3d tip_min = Eigen::Vector3d::Zero(), tip_max = Eigen::Vector3d::Zero();
+  /// The largest angle of the tool axis from the workpiece's +z over the rotary axes' limits,
+  /// sampled every degree with the limits included [rad].
+  double largest_tilt_rad = 0;
+};
+Reach reach(const Machine& m);
+
 struct InverseOptions {
   /// A direction closer than this [rad] to a rotary axis whose turn does not change the tool
   /// axis there makes that axis undetermined: it keeps its previous value (the tool axis then
