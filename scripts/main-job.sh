@@ -5,7 +5,8 @@
 # The corrected program, its summary, the report and its plots stay in build/main-job/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/bootstrap.sh build
+# NDCOMP_PREBUILT=1: build/programs/ndcomp as it is, no set-up (the README's test runs the job so).
+[[ "${NDCOMP_PREBUILT:-}" == 1 ]] || scripts/bootstrap.sh build
 ndcomp=build/programs/ndcomp
 out=build/main-job
 rm -rf "$out"

@@ -465,7 +465,7 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // after its M428: ND MAX 0.150 -> 0.135 mm after 4 iterations).
   const auto path = test::corpus_dir() / "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
                                          "xyzac_switchkins_test_2.ngc";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << test::missing_corpus(path);
   const test::Resolved original = test::run(test::slurp(path), {}, path.string());
   ASSERT_TRUE(original.ok()) << original.messages();
   const kin::Machine m = *kin::load_machine("ac-table").machine;

@@ -2,3 +2,8 @@ ndcomp_test(parser_test
   SOURCES parse_test.cpp resolve_test.cpp arc_test.cpp bad_input_test.cpp corpus_test.cpp
           linuxcnc_oracle_test.cpp
   LIBS ndcomp::parser fmt::fmt)
+# Without the corpus its tests are skipped, saying where to point NDCOMP_CORPUS.
+add_test(NAME Corpus.MissingCorpusSaysWhereToPointIt
+         COMMAND ${CMAKE_COMMAND} -E env NDCOMP_CORPUS=/no/such/corpus $<TARGET_FILE:parser_test> --gtest_filter=Corpus.*)
+set_tests_properties(Corpus.MissingCorpusSaysWhereToPointIt PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "corpus not found at /no/such/corpus: set NDCOMP_CORPUS to a copy of it \\(README, \"Tests and the corpus\"\\)")

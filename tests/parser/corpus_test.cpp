@@ -28,7 +28,7 @@ std::string reason(const std::string& message) {
 
 TEST(Corpus, EveryFileParsesOrStopsWithALocatedDiagnostic) {
   const fs::path root = test::corpus_dir();
-  if (!fs::exists(root)) GTEST_SKIP() << "corpus not found at " << root << " (set NDCOMP_CORPUS)";
+  if (!fs::exists(root)) GTEST_SKIP() << test::missing_corpus(root);
   std::vector<fs::path> files;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     if (e.is_regular_file() && is_nc_file(e.path())) files.push_back(e.path());

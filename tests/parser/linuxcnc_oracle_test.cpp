@@ -170,7 +170,7 @@ const std::map<std::string, std::string> kKnownDisagreements{
 
 TEST(LinuxCncOracle, MotionAgreesWithExpectedCanonCalls) {
   const fs::path interp = test::corpus_dir() / "linuxcnc-tests" / "interp";
-  if (!fs::exists(interp)) GTEST_SKIP() << "corpus not found at " << interp << " (set NDCOMP_CORPUS)";
+  if (!fs::exists(interp)) GTEST_SKIP() << test::missing_corpus(interp);
   std::vector<fs::path> cases;
   for (const auto& e : fs::recursive_directory_iterator(interp)) {
     if (e.is_regular_file() && e.path().filename() == "expected") cases.push_back(e.path().parent_path());

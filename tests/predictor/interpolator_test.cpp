@@ -100,7 +100,7 @@ std::optional<std::string> machine_for(std::uint8_t axes_used) {
 TEST(Interpolator, CorpusFiveAxisProgramsStayWithinEveryAxisLimit) {
   namespace fs = std::filesystem;
   const fs::path root = test::corpus_dir();
-  if (!fs::exists(root)) GTEST_SKIP() << "corpus not found at " << root;
+  if (!fs::exists(root)) GTEST_SKIP() << test::missing_corpus(root);
   int planned = 0, refused = 0;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     if (!e.is_regular_file() || e.path().extension() == ".md") continue;

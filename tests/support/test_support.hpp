@@ -25,6 +25,12 @@ inline std::filesystem::path corpus_dir() {
   return NDCOMP_CORPUS_DIR;
 }
 
+/// Why a corpus test is skipped, and what to do about it.
+inline std::string missing_corpus(const std::filesystem::path& path) {
+  return "corpus not found at " + path.string() +
+         ": set NDCOMP_CORPUS to a copy of it (README, \"Tests and the corpus\")";
+}
+
 inline std::filesystem::path data_dir() { return NDCOMP_TEST_DATA_DIR; }
 
 struct Resolved {
