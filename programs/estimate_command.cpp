@@ -112,7 +112,7 @@ Runner add_estimate_command(CLI::App& app) {
       breaks = std::move(programmed.breaks);
       const std::vector<std::uint32_t>& rapid_lines = programmed.rapid_lines;
       if (ideal.tips.empty()) {
-        report(fmt::format("{}: error: the program has no feed moves: no path to measure against", o->program));
+        report(pred::no_feed_moves(o->program).message);
         return kExitBadInput;
       }
       rows = kin::feed_rows(*trace, rapid_lines);

@@ -1,7 +1,6 @@
 // `ndcomp report`: the HTML page comparing an original program with its compensated one.
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -53,20 +52,12 @@ Runner add_report_command(CLI::App& app) {
         report(text.error());
         return kExitBadInput;
       }
-      try {
-        compensation = nlohmann::json::parse(*text);
-      } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann counts the bytes read, the offending one last: its line and column.
-        const std::string_view before = std::string_view(*text).substr(0, e.byte > 0 ? e.byte - 1 : 0);
-        const auto line = std::count(before.begin(), before.end(), '\n') + 1;
-        const std::size_t column = before.size() - (before.rfind('\n') + 1) + 1;  // npos + 1 is 0
-        report(fmt::format("{}:{}:{}: error: not JSON: {}", o->compensation, line, column, e.what()));
+      auto summary = report::read_compensation_summary(o->compensation, *text);
+      if (!summary) {
+        report(summary.error());
         return kExitBadInput;
       }
-      if (!compensation.is_object() || !compensation.contains("iterations") || !compensation["iterations"].is_array()) {
-        report(fmt::format("{}: error: not the summary of ndcomp compensate (no \"iterations\" list)", o->compensation));
-        return kExitBadInput;
-      }
+      compensation = std::move(*summary);
     }
     // The page is opened first, so that a refused output is told before the work; every file is
     // committed only once all are written in full.

@@ -10,7 +10,7 @@ NDCOMP_EXTRA_PACKAGES="clang-14 libclang-rt-14-dev" scripts/bootstrap.sh build-f
   -DBUILD_TESTING=OFF -DNDCOMP_WARNINGS_AS_ERRORS=OFF
 seeds=$(mktemp -d)
 trap 'rm -rf "$seeds"' EXIT
-mkdir -p "$seeds/nc" "$seeds/toml" "$seeds/csv" fuzz/findings
+mkdir -p "$seeds/nc" "$seeds/toml" "$seeds/csv" "$seeds/json" fuzz/findings
 find examples tests/data/bad ../shared/corpus -type f \( -name '*.nc' -o -name '*.ngc' -o -name '*.gcode' \) \
   -size -64k 2>/dev/null | while read -r f; do cp "$f" "$seeds/nc/$(echo "$f" | md5sum | cut -c1-16)"; done
 find machines tests/data/bad_machines -name '*.toml' | while read -r f; do
@@ -24,6 +24,9 @@ run() {
 }
 printf 't,X_cmd,X_act\n0,0,0\n0.001,0.25,0.2499\n' > "$seeds/csv/trace"
 printf 't,X,Y\n0,,1\r\n1,2,3\n' > "$seeds/csv/crlf"
+printf '{"points": 3, "inserted": 1, "best": 1, "iterations": [{"nd_max_mm": 0.2, "nd_rms_mm": 0.1, "classic_max_mm": 0.5, "form_error_mm": 0.4, "not_predicted": null}, {"not_predicted": "x"}]}' > "$seeds/json/summary"
+printf '[[[{"a": "[[\\"]"}]]]' > "$seeds/json/nested"
 run parser_fuzzer "$seeds/nc"
 run machine_fuzzer "$seeds/toml"
 run csv_fuzzer "$seeds/csv"
+run summary_fuzzer "$seeds/json"

@@ -297,7 +297,9 @@ est::IdealPath ideal_path(const pred::ProgrammedPath& programmed) {
 Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m) {
   auto path = pred::build_path(program, tp, m);
   if (!path) return Error{path.error()};
-  return ideal_path(pred::programmed_path(m, *path));
+  const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
+  if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
+  return ideal_path(programmed);
 }
 
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
@@ -351,6 +353,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   const bool correct_orientation =
       options.correct_orientation && (programmed_axis(tp, kin::kA) || programmed_axis(tp, kin::kB) || programmed_axis(tp, kin::kC));
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
+  if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
   const est::IdealPath ideal = ideal_path(programmed);
   // A program point's place along the ideal path: its own vertex, not the nearest point (a
   // closed contour passes its start twice).

@@ -154,6 +154,10 @@ bool straight(const Segment& g) {
 
 }  // namespace
 
+Error no_feed_moves(const std::string& file) {
+  return Error{fmt::format("{}: error: the program has no feed moves: no path to measure against or to correct", file)};
+}
+
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options) {
   ProgrammedPath out;
   kin::ToolPose last = kin::forward(m, path.start);

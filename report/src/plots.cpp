@@ -127,7 +127,8 @@ Plot convergence(const nlohmann::json& iterations, std::size_t best) {
   p.script = "$it << EOD\n";
   for (std::size_t k = 0; k < iterations.size(); ++k) {
     const auto& i = iterations[k];
-    if (!i["not_predicted"].is_null()) continue;  // no figures: the run could not be predicted
+    const auto failed = i.find("not_predicted");
+    if (failed != i.end() && !failed->is_null()) continue;  // no figures: the run could not be predicted
     p.script += fmt::format("{} {:.6g} {:.6g} {:.6g} {:.6g}\n", k, 1e3 * i["nd_max_mm"].get<double>(),
                             1e3 * i["nd_rms_mm"].get<double>(), 1e3 * i["classic_max_mm"].get<double>(),
                             1e3 * i["form_error_mm"].get<double>());

@@ -161,6 +161,31 @@ TEST_F(Cli, MachineShowGivesTheFileValuesAndTheToolPoseAtAPose) {
   }
 }
 
+TEST_F(Cli, ProgramsWithoutFeedMovesAreRefusedWithNothingLeft) {
+  // An empty file, an empty program between '%' lines, a dwell, a rapid: nothing to correct or
+  // to hold against the original (these crashed compensate and report, issue 23).
+  const std::vector<std::pair<std::string, std::string>> programs{
+      {"empty.nc", ""}, {"percent.nc", "%\n%\n"}, {"dwell.nc", "G4 P1\n"}, {"rapid.nc", "G0 X10\n"}};
+  for (const auto& [name, text] : programs) write(name, text);
+  const std::string message = "error: the program has no feed moves: no path to measure against or to correct\n";
+  for (const auto& [name, text] : programs) {
+    SCOPED_TRACE(name);
+    RunResult r = ndcomp(fmt::format("compensate '{}' -o '{}' --summary '{}'", path(name), path("out.nc"), path("s.json")));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.err, path(name) + ": " + message);
+    r = ndcomp(fmt::format("report --original '{}' --compensated '{}' -o '{}' -q", path(name), path(name), path("r.html")));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.err, path(name) + ": " + message);
+    // ... and as the compensated program of a good original.
+    r = ndcomp(fmt::format("report --original {} --compensated '{}' -o '{}' -q", kExample, path(name), path("r.html")));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.err, path(name) + ": " + message);
+  }
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
+  EXPECT_EQ(files, programs.size());  // the inputs only: no output, no temporary file
+}
+
 TEST_F(Cli, CheckPrintsASummary) {
   const RunResult r = ndcomp(fmt::format("check {}", kExample));
   EXPECT_EQ(r.code, 0) << r.err;
@@ -709,6 +734,15 @@ TEST_F(Cli, ReportWritesOnePageOrNothing) {
   r = ndcomp(fmt::format("{} --compensation '{}' -o '{}'", args, path("other.json"), path("b.html")));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("not the summary of ndcomp compensate"), std::string::npos) << r.err;
+  // Nested without bound (a stack overflow once), or of the wrong types: refused before the work.
+  write("deep.json", std::string(200000, '[') + std::string(200000, ']'));
+  r = ndcomp(fmt::format("{} --compensation '{}' -o '{}'", args, path("deep.json"), path("b.html")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, path("deep.json") + ":1:65: error: JSON nested deeper than 64 levels\n");
+  write("types.json", R"({"points": 1, "inserted": 0, "best": 0, "iterations": [{"nd_max_mm": null}]})");
+  r = ndcomp(fmt::format("{} --compensation '{}' -o '{}'", args, path("types.json"), path("b.html")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, path("types.json") + ": error: iterations[0].nd_max_mm: expected a number, got null\n");
   // gnuplot missing: the reason and the remedy, no page.
   const std::string without = fmt::format("cd '{}' && NDCOMP_GNUPLOT=/nonexistent/gnuplot '{}' {} -o '{}' 2>'{}'",
                                           NDCOMP_SOURCE_DIR, NDCOMP_EXE, args, path("b.html"), path("err.txt"));

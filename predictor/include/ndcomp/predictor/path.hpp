@@ -159,6 +159,9 @@ struct ProgrammedPath {
   std::vector<std::uint32_t> rapid_lines;    ///< source lines of the rapid moves, ascending
 };
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options = {});
+/// What a command says of a program whose path has no feed move (an empty file, only rapids or
+/// dwells): there is nothing to measure against or to correct.
+Error no_feed_moves(const std::string& file);
 
 /// Machine axes at a move's end: work coordinates plus the frame's origin; under RTCP the
 /// programmed X Y Z is the tool tip, so the linear axes come from inverse kinematics.

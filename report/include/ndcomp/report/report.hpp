@@ -50,6 +50,15 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
 Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const nc::Program& program,
                          const nc::Toolpath& tp, const est::IdealPath& ideal);
 
+/// JSON nested deeper than this is refused before it is parsed (a summary is 3 deep).
+inline constexpr int kMaxSummaryDepth = 64;
+
+/// Reads compensate's summary JSON (`--summary`) for the page, checked before any use: nested at
+/// most kMaxSummaryDepth deep and JSON at all (both located, `s.json:LINE:COLUMN: error: ...`),
+/// then of compensate's shape in every key the page reads, named by its path
+/// (`s.json: error: iterations[1].nd_max_mm: expected a number, got null`).
+Expected<nlohmann::json> read_compensation_summary(const std::string& file, std::string_view text);
+
 /// Tool pose at a move's end, for `emit::diff`: machine axes = work coordinates + the frame's
 /// origin; under RTCP (G43.4) the programmed X Y Z is the tool tip itself. Keeps a reference to
 /// `machine`.
