@@ -18,6 +18,10 @@ void ReadOptions::add_to(CLI::App& app) {
                  "radius); default 0.0283 mm in G21 and 0.00283 in in G20, as LinuxCNC")
       ->check(CLI::PositiveNumber);
   app.add_option("--max-errors", max_errors, "Stop after this many errors")->check(CLI::PositiveNumber);
+  app.add_option("--max-moves", max_moves,
+                 "Refuse a program that expands to more moves than this (subprogram repeats, canned-cycle pecks)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 nc::ResolveOptions ReadOptions::resolve_options() const {
@@ -29,6 +33,7 @@ nc::ResolveOptions ReadOptions::resolve_options() const {
     o.arc_radius_tolerance_inch = *arc_tolerance_mm / units::kMmPerInch;
   }
   o.max_errors = max_errors;
+  o.max_moves = max_moves;
   o.kinematic_codes = kinematic_codes;
   return o;
 }

@@ -30,6 +30,7 @@ struct ReadOptions {
   bool no_block_delete = false;
   std::optional<double> arc_tolerance_mm;  ///< replaces the G21 and G20 defaults
   std::size_t max_errors = 20;
+  std::size_t max_moves = nc::ResolveOptions{}.max_moves;
 
   /// The machine's own kinematic M codes (its `[dialect]` table), after LinuxCNC's.
   std::vector<nc::KinematicCode> kinematic_codes = nc::kLinuxCncKinematicCodes;

@@ -156,6 +156,9 @@ struct BlockError {
   std::string message;
 };
 
+/// The program's expansion reached ResolveOptions::max_moves: resolving stops.
+struct TooManyMoves {};
+
 class Resolver {
  public:
   Resolver(const Program& p, const ResolveOptions& o)
@@ -245,9 +248,11 @@ class Resolver {
         return;
       }
       if (o_.progress && tp_.executed_blocks % 65536 == 0) o_.progress(pc, n);
+      // An expansion that does not end is told at the call that repeats it.
+      const std::uint32_t expanding = stack.empty() ? b.line : p_.blocks[stack.front().return_block - 1].line;
       if (++tp_.executed_blocks > o_.max_executed_blocks) {
-        d_.error({b.line, 1}, fmt::format("more than {} blocks executed: endless subprogram "
-                                          "loop?", o_.max_executed_blocks));
+        d_.error({expanding, 1}, fmt::format("more than {} blocks executed: endless subprogram "
+                                             "loop?", o_.max_executed_blocks));
         return;
       }
       if ((b.flags & kBlockDelete) && o_.block_delete) {
@@ -259,6 +264,12 @@ class Resolver {
         flow = execute_block(b);
       } catch (const BlockError& e) {
         d_.error(p_.location(b, e.offset), e.message);
+      } catch (const TooManyMoves&) {
+        d_.error({expanding, 1},
+                 fmt::format("the program expands to more than {} moves (subprogram repeats or canned-cycle "
+                             "pecks{}); --max-moves raises the bound",
+                             o_.max_moves, stack.empty() ? "" : fmt::format("; reached at line {}", b.line)));
+        return;
       }
       switch (flow) {
         case Flow::kNext: ++pc; break;
@@ -764,7 +775,7 @@ class Resolver {
       mv.arc = static_cast<std::uint32_t>(tp_.arcs.size());
       tp_.arcs.push_back(arc(target));
     }
-    tp_.moves.push_back(mv);
+    append(mv);
     pos_ = target;
   }
 
@@ -1074,10 +1085,14 @@ class Resolver {
     return mv;
   }
 
+  void append(const Move& mv) {
+    if (tp_.moves.size() >= o_.max_moves) throw TooManyMoves{};
+    tp_.moves.push_back(mv);
+  }
   void push_move(const Block& b, MoveKind kind, const AxisVector& target) {
     Move mv = base_move(b, kind);
     mv.end = target;
-    tp_.moves.push_back(mv);
+    append(mv);
     pos_ = target;
   }
   void push_rapid(const Block& b, const AxisVector& target) { push_move(b, MoveKind::kRapid, target); }
@@ -1085,7 +1100,7 @@ class Resolver {
     Move mv = base_move(b, MoveKind::kDwell);
     mv.end = pos_;
     mv.feed = seconds;
-    tp_.moves.push_back(mv);
+    append(mv);
   }
 
   const Program& p_;

@@ -151,11 +151,36 @@ TEST(Resolve, RecursionIsBounded) {
             "test.nc:4:1: error: M98 P1: subprograms nested deeper than 16 (recursion?)");
 }
 
-TEST(Resolve, EndlessLoopsAreBounded) {
+TEST(Resolve, EndlessLoopsAreBoundedAtTheOutermostCall) {
   ResolveOptions o;
   o.max_executed_blocks = 10000;
-  EXPECT_NE(first_error("M98 P1 L99999999\nM30\nO1\nG0 X1\nM99\n", o).find("more than 10000 blocks"),
-            std::string::npos);
+  EXPECT_EQ(first_error("M98 P1 L99999999\nM30\nO1\nG0 X1\nM99\n", o),
+            "test.nc:1:1: error: more than 10000 blocks executed: endless subprogram loop?");
+  // 16 nested calls of 9999 repeats each, no move at all: 9999^16 blocks (it seemed to hang).
+  std::string nested = "G21 G90\nM98 P1 L9999\nM30\n";
+  for (int k = 1; k < 16; ++k) nested += fmt::format("O{}\nM98 P{} L9999\nM99\n", k, k + 1);
+  nested += "O16\n#1=[#1+1]\nM99\n";
+  EXPECT_EQ(first_error(nested, o), "test.nc:2:1: error: more than 10000 blocks executed: endless subprogram loop?");
+  EXPECT_EQ(ResolveOptions{}.max_executed_blocks, 100'000'000u);
+}
+
+TEST(Resolve, ExpansionIsBoundedInMovesAtTheCallThatRepeats) {
+  ResolveOptions o;
+  o.max_moves = 1000;
+  const test::Resolved repeat = run("G21 G90 G94 F100\nM98 P100 L99999999\nM30\nO100\nG91 G1 X0.001\nM99\n", o);
+  EXPECT_FALSE(repeat.ok());
+  EXPECT_EQ(repeat.messages(), "test.nc:2:1: error: the program expands to more than 1000 moves (subprogram repeats "
+                               "or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n");
+  EXPECT_LE(repeat.resolved.toolpath.moves.size(), 1000u);
+  // 10^9 pecks in one block: told at the block, before the pecks outgrow memory.
+  EXPECT_EQ(first_error("G21 G90 G0 Z5\nG83 X5 Y5 Z-1000 R1 Q0.000001 F100\nM30\n", o),
+            "test.nc:2:1: error: the program expands to more than 1000 moves (subprogram repeats or canned-cycle "
+            "pecks); --max-moves raises the bound");
+  // Exactly at the bound is fine.
+  o.max_moves = 3;
+  EXPECT_TRUE(run("G0 X1\nG0 X2\nG0 X3\n", o).ok());
+  EXPECT_FALSE(run("G0 X1\nG0 X2\nG0 X3\nG0 X4\n", o).ok());
+  EXPECT_EQ(ResolveOptions{}.max_moves, 10'000'000u);
 }
 
 TEST(Resolve, ModalGroupConflicts) {

@@ -186,6 +186,20 @@ TEST_F(Cli, ProgramsWithoutFeedMovesAreRefusedWithNothingLeft) {
   EXPECT_EQ(files, programs.size());  // the inputs only: no output, no temporary file
 }
 
+TEST_F(Cli, ExpansionBoundIsAnOptionOfEveryReadingCommand) {
+  write("rep.nc", "G21 G90 G94 F100\nM98 P100 L99999999\nM30\nO100\nG91 G1 X0.001\nM99\n");
+  const std::string message = path("rep.nc") + ":2:1: error: the program expands to more than 1000 moves (subprogram "
+                                               "repeats or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n";
+  for (const std::string cmd : {"check '{0}' --max-moves 1000", "simulate '{0}' --max-moves 1000 -o '{1}'",
+                                "compensate '{0}' --max-moves 1000 -o '{1}'"}) {
+    const RunResult r = ndcomp(fmt::format(fmt::runtime(cmd), path("rep.nc"), path("out")));
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_EQ(r.err, message) << cmd;
+    EXPECT_FALSE(fs::exists(path("out"))) << cmd;
+  }
+  EXPECT_EQ(ndcomp(fmt::format("check '{}' --max-moves 0", path("rep.nc"))).code, 2);
+}
+
 TEST_F(Cli, CheckPrintsASummary) {
   const RunResult r = ndcomp(fmt::format("check {}", kExample));
   EXPECT_EQ(r.code, 0) << r.err;

@@ -41,7 +41,11 @@ struct ResolveOptions {
   double arc_radius_tolerance_rel = 0.001;
   int max_subprogram_depth = 16;
   /// Bound on executed blocks, against M98 loops that never end.
-  std::size_t max_executed_blocks = 200'000'000;
+  std::size_t max_executed_blocks = 100'000'000;
+  /// Bound on the moves a program may expand to (subprogram repeats, canned-cycle pecks): the
+  /// program is refused, at the outermost call (or the block) that exceeds it, before the
+  /// expansion outgrows memory (a move takes 72 bytes). `--max-moves` sets it.
+  std::size_t max_moves = 10'000'000;
   std::size_t max_errors = 20;
   /// Called every 65536 executed blocks with the block index reached and the program's blocks.
   std::function<void(std::size_t, std::size_t)> progress;
