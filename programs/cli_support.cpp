@@ -1,5 +1,8 @@
 #include "cli_support.hpp"
 
+#include <fmt/format.h>
+
+#include <filesystem>
 #include <iostream>
 
 #include "ndcomp/core/files.hpp"
@@ -45,6 +48,25 @@ void ReadOptions::use_dialect(const kin::Machine& m) {
 }
 
 void report(const std::string& message) { std::cerr << message << '\n'; }
+
+bool distinct_outputs(const std::string& command, const std::vector<NamedOutput>& outputs) {
+  namespace fs = std::filesystem;
+  auto same = [](const std::string& a, const std::string& b) {
+    if (a == "-" || b == "-") return a == b;
+    std::error_code ec, ed;
+    const fs::path x = fs::weakly_canonical(fs::absolute(a), ec), y = fs::weakly_canonical(fs::absolute(b), ed);
+    return ec || ed ? a == b : x == y;
+  };
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    for (std::size_t j = i + 1; j < outputs.size(); ++j) {
+      if (outputs[i].path.empty() || outputs[j].path.empty() || !same(outputs[i].path, outputs[j].path)) continue;
+      report(fmt::format("ndcomp {}: error: {} and {} name the same file {}; give each output its own", command,
+                         outputs[i].option, outputs[j].option, outputs[j].path));
+      return false;
+    }
+  }
+  return true;
+}
 
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name) {
   kin::MachineResult r = kin::load_machine(path_or_name);

@@ -65,6 +65,14 @@ Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_p
 /// output in place of the table; refused (usage error) with `-o -`, which takes standard output.
 void add_json_flag(CLI::App& cmd, bool& json, const std::string& output);
 
+/// One output of a command named by its option, and its path (empty: not asked for).
+struct NamedOutput {
+  std::string option, path;
+};
+/// Refuses two outputs of one command on one file (the last rename would win): prints which and
+/// returns false (a usage error).
+bool distinct_outputs(const std::string& command, const std::vector<NamedOutput>& outputs);
+
 /// Prints `message` (already `file: error: ...` formatted) to stderr.
 void report(const std::string& message);
 

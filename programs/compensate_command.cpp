@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "ndcomp/core/json_text.hpp"
 #include "ndcomp/core/progress.hpp"
 #include "commands.hpp"
 #include "ndcomp/compensator/compensate.hpp"
@@ -69,6 +70,7 @@ Runner add_compensate_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table");
   o->read.add_to(*cmd);
   return [o]() {
+    if (!distinct_outputs("compensate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_dialect(*machine);
@@ -157,13 +159,13 @@ Runner add_compensate_command(CLI::App& app) {
     }
     auto out = OutputFile::open(o->output, {.protected_inputs = {o->program, o->machine}});
     Expected<bool> written = out ? out->write(text) : Expected<bool>{Error{out.error()}};
-    if (written) written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", {o->program, o->machine});
+    if (written) written = commit_with_summary(*out, o->summary, json_text(j), {o->program, o->machine});
     if (!written) {
       report(written.error());
       return kExitBadInput;
     }
     if (o->json) {
-      std::cout << j.dump(2) << "\n";
+      std::cout << json_text(j);
     } else if (!o->quiet) {
       (o->output == "-" ? std::cerr : std::cout) << table;
     }

@@ -5,6 +5,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "ndcomp/core/json_text.hpp"
 #include "ndcomp/emitter/diff.hpp"
 #include "ndcomp/report/report.hpp"
 
@@ -47,7 +48,7 @@ Runner add_diff_command(CLI::App& app) {
     if (!a || !b) return kExitBadInput;
     const emit::DiffResult d = emit::diff(a->program, a->toolpath, b->program, b->toolpath, tool_pose);
     if (o->json) {
-      std::cout << emit::diff_json(a->program, b->program, d).dump(2) << '\n';
+      std::cout << json_text(emit::diff_json(a->program, b->program, d));
     } else if (o->csv) {
       std::cout << emit::diff_csv(a->program, b->program, d);
     } else {

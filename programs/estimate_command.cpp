@@ -11,6 +11,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "ndcomp/core/json_text.hpp"
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/core/progress.hpp"
 #include "ndcomp/core/units.hpp"
@@ -60,6 +61,7 @@ Runner add_estimate_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table on stderr");
   o->read.add_to(*cmd);
   return [o]() {
+    if (!distinct_outputs("estimate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_dialect(*machine);
@@ -185,7 +187,7 @@ Runner add_estimate_command(CLI::App& app) {
     j["transform"] = {{"rx", m.rx}, {"ry", m.ry}, {"rz", m.rz}, {"tx", m.t.x()}, {"ty", m.t.y()}, {"tz", m.t.z()}};
     j["resolves"] = result.resolves;
     j["support"] = result.support;
-    written = commit_with_summary(*out, o->summary, j.dump(2) + "\n", {o->trace, o->program, o->machine});
+    written = commit_with_summary(*out, o->summary, json_text(j), {o->trace, o->program, o->machine});
     if (!written) {
       report(written.error());
       return kExitBadInput;
@@ -206,7 +208,7 @@ Runner add_estimate_command(CLI::App& app) {
                          "{:.4f}, {:.4f}) mm; {} re-solves\n", 2 * result.xi, m.rx * 1e3, m.ry * 1e3,
                          m.rz * 1e3, m.t.x(), m.t.y(), m.t.z(), result.resolves);
     if (o->json) {
-      std::cout << j.dump(2) << "\n";
+      std::cout << json_text(j);
     } else if (o->output != "-") {
       std::cout << table;
     } else if (!o->quiet) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "ndcomp/core/json_text.hpp"
 #include "ndcomp/core/progress.hpp"
 #include "commands.hpp"
 #include "ndcomp/core/files.hpp"
@@ -143,7 +144,7 @@ Runner add_identify_command(CLI::App& app) {
       report(written.error());
       return kExitBadInput;
     }
-    if (o->json) std::cout << fit_json(*id).dump(2) << '\n';
+    if (o->json) std::cout << json_text(fit_json(*id));
     else std::cout << fit_table(*id);
     return kExitOk;
   };

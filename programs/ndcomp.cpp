@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <cerrno>
+#include <cstring>
 #include <exception>
 #include <iostream>
 
@@ -40,18 +42,25 @@ int main(int argc, char** argv) {
   const tbb::global_control workers(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
   try {
-    if (app.got_subcommand("check")) return check();
-    if (app.got_subcommand("compensate")) return compensate();
-    if (app.got_subcommand("diff")) return diff();
-    if (app.got_subcommand("estimate")) return estimate();
-    if (app.got_subcommand("identify")) return identify();
-    if (app.got_subcommand("machine")) return machine();
-    if (app.got_subcommand("report")) return report();
-    if (app.got_subcommand("simulate")) return simulate();
-    if (app.got_subcommand("testpiece")) return testpiece();
+    const int code = app.got_subcommand("check")        ? check()
+                     : app.got_subcommand("compensate") ? compensate()
+                     : app.got_subcommand("diff")       ? diff()
+                     : app.got_subcommand("estimate")   ? estimate()
+                     : app.got_subcommand("identify")   ? identify()
+                     : app.got_subcommand("machine")    ? machine()
+                     : app.got_subcommand("report")     ? report()
+                     : app.got_subcommand("simulate")   ? simulate()
+                     : app.got_subcommand("testpiece")  ? testpiece()
+                                                        : kExitUsage;
+    // What went to standard output must have arrived there (`> /dev/full`).
+    std::cout.flush();
+    if (!std::cout && code == kExitOk) {
+      std::cerr << "ndcomp: error: cannot write standard output: " << std::strerror(errno) << '\n';
+      return kExitBadInput;
+    }
+    return code;
   } catch (const std::exception& e) {
     std::cerr << "ndcomp: internal error: " << e.what() << '\n';
     return kExitInternal;
   }
-  return kExitUsage;
 }

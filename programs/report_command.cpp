@@ -39,6 +39,11 @@ Runner add_report_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   o->read.add_to(*cmd);
   return [o]() {
+    std::vector<NamedOutput> outputs{{"-o", o->output}};
+    for (const char* id : report::kPlotIds) {
+      if (!o->png.empty()) outputs.push_back({"--png", (std::filesystem::path(o->png) / (std::string(id) + ".png")).string()});
+    }
+    if (!distinct_outputs("report", outputs)) return kExitUsage;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_dialect(*machine);

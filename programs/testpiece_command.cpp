@@ -46,7 +46,7 @@ Runner add_testpiece_command(CLI::App& app) {
       report(fmt::format("ndcomp testpiece: error: {}", text.error()));
       return kExitBadInput;
     }
-    const auto written = write_file_atomically(o->output, *text);
+    const auto written = write_file_atomically(o->output, *text, {.protected_inputs = {o->machine}});
     if (!written) {
       report(written.error());
       return kExitBadInput;

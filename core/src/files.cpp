@@ -127,15 +127,20 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
   if (fs::is_directory(path, ec)) {
     return Error{fmt::format("{}: error: is a directory, not a file", path)};
   }
-  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec)) {
-    // A device or pipe (/dev/null, /dev/full, a FIFO): write into it; renaming a temporary
-    // file over it would replace the device node.
-    f.fd_ = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
+  const bool link = fs::is_symlink(path, ec);
+  if ((fs::exists(path, ec) && !fs::is_regular_file(path, ec)) || (link && !fs::exists(path, ec))) {
+    // A device or pipe (/dev/null, /dev/full, a FIFO, /dev/stdout on a pipe), or a link to
+    // nothing yet: write into it; renaming a temporary file over it would replace the node.
+    f.fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (f.fd_ < 0) return Error{fmt::format("{}: error: cannot open output: {}", path, errno_text())};
     f.mode_ = Mode::kDevice;
     return f;
   }
-  const fs::path target(path);
+  // Through a link (/dev/stdout to a file, a link of the user's) the file it names is replaced,
+  // never the link itself.
+  const fs::path target = link ? fs::canonical(path, ec) : fs::path(path);
+  if (ec) return Error{fmt::format("{}: error: cannot resolve output link: {}", path, ec.message())};
+  f.target_ = target.string();
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::string name = ".";
   name += target.filename().string();
@@ -152,7 +157,12 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
 }
 
 OutputFile::OutputFile(OutputFile&& o) noexcept
-    : path_(std::move(o.path_)), temporary_(std::move(o.temporary_)), fd_(o.fd_), mode_(o.mode_), slot_(o.slot_) {
+    : path_(std::move(o.path_)),
+      target_(std::move(o.target_)),
+      temporary_(std::move(o.temporary_)),
+      fd_(o.fd_),
+      mode_(o.mode_),
+      slot_(o.slot_) {
   o.fd_ = -1;
   o.temporary_.clear();
   o.slot_ = -1;
@@ -197,7 +207,7 @@ Expected<bool> OutputFile::commit() {
       ok = false;
       reason = errno_text();
     }
-    if (ok && std::rename(temporary_.c_str(), path_.c_str()) != 0) {
+    if (ok && std::rename(temporary_.c_str(), target_.c_str()) != 0) {
       ok = false;
       reason = errno_text();
     }

@@ -8,6 +8,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "ndcomp/core/json_text.hpp"
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/parser/geometry.hpp"
 
@@ -167,7 +168,7 @@ std::string summary_json(const std::string& file, const Program* program, const 
     j["dwell_s"] = s.dwell_s;
   }
   j["diagnostics"] = diags;
-  return j.dump(2) + "\n";
+  return json_text(j);
 }
 
 }  // namespace ndcomp::nc

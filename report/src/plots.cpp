@@ -54,7 +54,7 @@ double classic_um(const Run& r, std::size_t k) { return 1e3 * r.measured.estimat
 std::string um(double mm) { return fmt::format("{:.2f} µm", 1e3 * mm); }
 
 Plot error_along_path(const Inputs& in) {
-  Plot p{"errors", "ND and classical contouring error along the path, original and compensated program "
+  Plot p{kPlotIds[0], "ND and classical contouring error along the path, original and compensated program "
                    "(each bucket of samples shown by its largest value; logarithmic scale)", {}, 900, 560};
   auto floor = [](double v) { return std::max(v, kLogFloorUm); };
   for (const auto& [name, run] : {std::pair{"o", &in.before}, std::pair{"c", &in.after}}) {
@@ -106,7 +106,7 @@ std::string chromatogram_panel(const std::string& name, const std::string& title
 }
 
 Plot chromatogram(const Inputs& in) {
-  Plot p{"chromatogram", "Actual tool-tip path coloured by its ND error, original (left) and compensated "
+  Plot p{kPlotIds[1], "Actual tool-tip path coloured by its ND error, original (left) and compensated "
                          "(right), each on its own colour scale; the numbers mark the worst places (table below)",
          {}, 1100, 520};
   p.script =
@@ -121,7 +121,7 @@ Plot chromatogram(const Inputs& in) {
 }
 
 Plot convergence(const nlohmann::json& iterations, std::size_t best) {
-  Plot p{"convergence", "Convergence of the compensation: the predicted errors of each iteration (0: the original "
+  Plot p{kPlotIds[2], "Convergence of the compensation: the predicted errors of each iteration (0: the original "
                         "program); the dashed line marks the iteration written",
          {}, 900, 400};
   p.script = "$it << EOD\n";
@@ -148,7 +148,7 @@ Plot following_error(const Inputs& in) {
   const kin::Machine& m = in.machine;
   bool rotary = false;
   for (int a = 0; a < kin::kAxisCount; ++a) rotary = rotary || (m.has_axis[a] && kin::is_rotary(a));
-  Plot p{"following", "Following error (command - actual) of each axis, original (top) and compensated (bottom) "
+  Plot p{kPlotIds[3], "Following error (command - actual) of each axis, original (top) and compensated (bottom) "
                       "program; each bucket of samples shown by its largest magnitude",
          {}, 1000, 620};
   p.script = fmt::format("set multiplot layout 2,{}\nset grid\nset key outside right top vertical\nset xlabel 'time [s]'\n",
@@ -183,7 +183,7 @@ Plot following_error(const Inputs& in) {
 }
 
 Plot corrections(const Inputs& in) {
-  Plot p{"corrections", "Correction of each block of the compensated program (from ndcomp diff): the tool tip's "
+  Plot p{kPlotIds[4], "Correction of each block of the compensated program (from ndcomp diff): the tool tip's "
                         "displacement and the tool axis' turn at each changed move's end; inserted blocks marked "
                         "on the axis",
          {}, 1000, 460};

@@ -200,6 +200,74 @@ TEST_F(Cli, ExpansionBoundIsAnOptionOfEveryReadingCommand) {
   EXPECT_EQ(ndcomp(fmt::format("check '{}' --max-moves 0", path("rep.nc"))).code, 2);
 }
 
+TEST_F(Cli, FileNamesThatAreNotUtf8AreWrittenAsReplacementCharactersInJson) {
+  // JSON cannot hold the byte 0xff; it threw (exit 3) after compensate's whole run.
+  const std::string name = path("\xff.nc");
+  fs::copy_file(fs::path(NDCOMP_SOURCE_DIR) / kExample, name);
+  RunResult r = ndcomp(fmt::format("check '{}' --json", name));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["file"], path("\xef\xbf\xbd.nc"));  // U+FFFD
+  r = ndcomp(fmt::format("compensate '{}' --iterations 1 -q -o '{}' --summary '{}'", name, path("c.nc"), path("c.json")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(test::slurp(path("c.json")))["program"], path("\xef\xbf\xbd.nc"));
+}
+
+TEST_F(Cli, TwoOutputsOnOneFileAreAUsageError) {
+  ASSERT_EQ(ndcomp(fmt::format("simulate {} -q -o '{}'", kExample, path("t.csv"))).code, 0);
+  const std::vector<std::string> commands{
+      fmt::format("compensate {} -q -o '{}' --summary '{}/./x.nc'", kExample, path("x.nc"), dir_.string()),
+      fmt::format("estimate '{}' -q -o '{}' --summary '{}'", path("t.csv"), path("e.csv"), path("e.csv")),
+      fmt::format("report --original {0} --compensated {0} -q -o '{1}' --png '{2}'", kExample, path("png/errors.png"),
+                  path("png"))};
+  fs::create_directory(path("png"));
+  for (const std::string& cmd : commands) {
+    const RunResult r = ndcomp(cmd);
+    EXPECT_EQ(r.code, 2) << cmd;
+    EXPECT_NE(r.err.find("name the same file"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(path("x.nc")));
+  EXPECT_FALSE(fs::exists(path("e.csv")));
+  EXPECT_TRUE(fs::is_empty(path("png")));
+  // testpiece's input is its machine file.
+  fs::copy_file(fs::path(NDCOMP_SOURCE_DIR) / "machines/ab-table.toml", path("m.toml"));
+  const RunResult r = ndcomp(fmt::format("testpiece s-path -m '{0}' -o '{0}'", path("m.toml")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, fmt::format("{0}: error: output would overwrite the input {0}; choose another output\n", path("m.toml")));
+  EXPECT_EQ(test::slurp(path("m.toml")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "machines/ab-table.toml"));
+}
+
+TEST_F(Cli, OutputThroughALinkReplacesTheFileItNamesNeverTheLink) {
+  write("real.nc", "old\n");
+  fs::create_symlink("real.nc", path("link.nc"));
+  ASSERT_EQ(ndcomp(fmt::format("testpiece butterfly -o '{}'", path("link.nc"))).code, 0);
+  EXPECT_TRUE(fs::is_symlink(path("link.nc")));
+  EXPECT_EQ(test::slurp(path("real.nc")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/butterfly.nc"));
+  // /dev/stdout (a link to /proc/self/fd/1) with standard output on a file: the file gets the
+  // program, /dev/stdout stays a link (as root a rename over it replaced it).
+  const std::string cmd = fmt::format("cd '{}' && '{}' testpiece butterfly -o /dev/stdout > '{}'", NDCOMP_SOURCE_DIR,
+                                      NDCOMP_EXE, path("out.nc"));
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
+  EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
+  EXPECT_EQ(test::slurp(path("out.nc")), test::slurp(path("real.nc")));
+  // ... and on a pipe.
+  const RunResult piped = ndcomp("testpiece butterfly -o /proc/self/fd/1");
+  EXPECT_EQ(piped.code, 0) << piped.err;
+  EXPECT_EQ(piped.out, test::slurp(path("real.nc")));
+}
+
+TEST_F(Cli, WriteErrorsOnStandardOutputAreErrors) {
+  ASSERT_EQ(ndcomp(fmt::format("simulate {} -q -o '{}'", kExample, path("t.csv"))).code, 0);
+  for (const std::string& args :
+       {fmt::format("check {} --moves", kExample), fmt::format("check {} --json", kExample),
+        fmt::format("diff {0} {0} --csv", kExample),
+        fmt::format("estimate '{}' --program {} --final -q -o '{}' --json", path("t.csv"), kExample, path("e.csv")),
+        fmt::format("compensate {} --iterations 1 -q -o '{}' --json", kExample, path("c.nc"))}) {
+    const RunResult r = ndcomp(args + " > /dev/full");
+    EXPECT_EQ(r.code, 1) << args;
+    EXPECT_EQ(r.err, "ndcomp: error: cannot write standard output: No space left on device\n") << args;
+  }
+}
+
 TEST_F(Cli, CheckPrintsASummary) {
   const RunResult r = ndcomp(fmt::format("check {}", kExample));
   EXPECT_EQ(r.code, 0) << r.err;

@@ -23,7 +23,8 @@ struct WriteOptions {
 /// Writes `content` to `path` through a temporary file in the same directory, flushed and then
 /// renamed over the target, so the target is either untouched or complete; the temporary file
 /// is removed on every failure. "-" writes standard output; an existing device or pipe
-/// (/dev/null, a FIFO) is written directly.
+/// (/dev/null, a FIFO, /dev/stdout on a pipe) is written directly; through a symbolic link the
+/// file it names is replaced, never the link.
 Expected<bool> write_file_atomically(const std::string& path,
                                      std::string_view content,
                                      const WriteOptions& options = {});
@@ -44,7 +45,7 @@ class OutputFile {
  private:
   OutputFile() = default;
   enum class Mode { kStdout, kDevice, kTemporary };
-  std::string path_, temporary_;
+  std::string path_, target_, temporary_;  ///< as given; the file renamed over; the temporary
   int fd_ = -1;
   Mode mode_ = Mode::kStdout;
   int slot_ = -1;  ///< in the registry remove_outputs_on_interrupt reads

@@ -4,6 +4,7 @@
 /// ideal path as the compensator measures. The plots are gnuplot's (its SVG terminal, inline;
 /// its pngcairo terminal for `--png`), driven through a pipe with the data inline.
 
+#include <array>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -88,6 +89,10 @@ struct Plot {
   std::string script;
   int width = 900, height = 420;  ///< [px]
 };
+
+/// Every plot the page can have, by id (the --png file stems), in page order.
+inline constexpr std::array<const char*, 5> kPlotIds{"errors", "chromatogram", "convergence", "following",
+                                                     "corrections"};
 
 /// Every plot of the page, in page order.
 std::vector<Plot> plots(const Inputs& in);
