@@ -206,16 +206,12 @@ std::optional<CheckedMachine> check_machine(const std::string& path_or_name) {
     }
     c.drives[a] = *p;
     if (!*p) continue;
-    c.figures[a] = pred::drive_figures(**p, c.machine.interpolator, kin::is_rotary(a));
-    if (!c.figures[a]->stable) {
-      const kin::ServoValue& gain = *c.machine.servo[a].find("position_gain");  // required
-      report(fmt::format("{}:{}:{}: error: axes.{}.servo: the drive's loop does not settle (its following error "
-                         "on a 1000 /min ramp still changes after 60 s, or a small sine's response runs away) at "
-                         "servo period {:g} s",
-                         c.machine.file, gain.begin.line, gain.begin.column, kAxisLetters[a],
-                         c.machine.interpolator.servo_period_s));
+    if (auto settles = pred::check_drive_settles(c.machine, a, **p); !settles) {
+      report(settles.error());
       ok = false;
+      continue;
     }
+    c.figures[a] = pred::drive_figures(**p, c.machine.interpolator, kin::is_rotary(a));
   }
   if (!ok) return std::nullopt;
   return c;

@@ -1,6 +1,9 @@
 #include "ndcomp/predictor/drive_figures.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -59,23 +62,30 @@ bool minus_3db_point(const DriveParameters& p, const kin::InterpolatorSettings& 
   return bounded;
 }
 
+/// The steady following error on a 1,000 /min ramp; nullopt where it still changes after
+/// `longest_s` of motion or outgrows the ramp's travel (not following).
 std::optional<double> steady_following_error(const DriveParameters& p, const kin::InterpolatorSettings& s,
-                                             bool rotary) {
+                                             bool rotary, double longest_s) {
   const double speed = (rotary ? units::deg_to_rad(1000.0) : 1000.0) / 60;  // [mm/s | rad/s]
   const double period = s.period_s;
   const long check_every = std::max(1L, std::lround(0.5 / period));  // compare every 0.5 s
-  const long longest = std::lround(60 / period);
+  const long longest = std::lround(longest_s / period);
   AxisServo servo(p, s, 0, rotary);
   double last = NAN;
   for (long k = 1; k <= longest; ++k) {
     const double command = speed * period * static_cast<double>(k);
     const double error = command - servo.follow(command);
+    if (!(std::fabs(error) < command + 1)) return std::nullopt;  // lags its whole travel: not following
     if (k % check_every != 0) continue;
-    if (!(std::fabs(error) < command)) return std::nullopt;  // lags its whole travel: not following
     if (std::fabs(error - last) <= 1e-9 * std::max(1.0, std::fabs(error))) return error;
     last = error;
   }
   return std::nullopt;
+}
+
+/// Long enough for the slowest loop a file may hold to settle (Kp 0.1 1/s, a long Tn) [s].
+double settle_time(const DriveParameters& p) {
+  return std::min(3600.0, 60 + 200 / p.position_gain + 20 * p.integral_time);
 }
 
 }  // namespace
@@ -105,7 +115,7 @@ double position_response(const DriveParameters& p, const kin::InterpolatorSettin
 
 DriveFigures drive_figures(const DriveParameters& p, const kin::InterpolatorSettings& s, bool rotary) {
   DriveFigures f;
-  f.following_error_per_1000 = steady_following_error(p, s, rotary);
+  f.following_error_per_1000 = steady_following_error(p, s, rotary, settle_time(p));
   DriveParameters loop = linear_part(p);
   loop.velocity_feedforward = loop.acceleration_feedforward = 0;
   f.stable = f.following_error_per_1000 && minus_3db_point(linear_part(p), s, rotary, f.bandwidth_hz) &&
@@ -116,6 +126,16 @@ DriveFigures drive_figures(const DriveParameters& p, const kin::InterpolatorSett
     f.mechanical_mode_hz = std::sqrt(p.stiffness * (1 / p.motor_inertia + 1 / load)) / kTwoPi;
   }
   return f;
+}
+
+Expected<bool> check_drive_settles(const kin::Machine& m, int axis, const DriveParameters& p) {
+  if (steady_following_error(p, m.interpolator, kin::is_rotary(axis), settle_time(p))) return true;
+  const kin::ServoValue& gain = *m.servo[axis].find("position_gain");  // required
+  return Error{fmt::format("{}:{}:{}: error: axes.{}.servo: the drive's loop does not settle at servo period {:g} s "
+                           "(its following error on a 1000 /min ramp keeps changing: an unstable or oscillating "
+                           "loop); 'ndcomp machine show' gives its figures",
+                           m.file, gain.begin.line, gain.begin.column, kin::kAxisLetters[axis],
+                           m.interpolator.servo_period_s)};
 }
 
 }  // namespace ndcomp::pred

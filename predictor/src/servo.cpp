@@ -24,30 +24,33 @@ struct Key {
   Axes axes = Axes::kBoth;
   bool angle = false;  ///< degrees in the file on a rotary axis
   ParameterRange fit{0, 0, 0, false};  ///< for identification, file units
+  /// What a real drive can have, file units: a value other than 0 outside it is refused (a
+  /// motor inertia of 1e-300 gave NaN in every sample).
+  double least = 0, most = 0;
 };
 
 // clang-format off
 const Key kKeys[] = {
-  {"position_gain", &DriveParameters::position_gain, "1/s", "1/s", Range::kPositive, true, Axes::kBoth, false, {0.5, 2000, 30, true}},
-  {"velocity_feedforward", &DriveParameters::velocity_feedforward, "-", "-", Range::kFraction, false, Axes::kBoth, false, {0, 1.5, 0.5, true}},
-  {"acceleration_feedforward", &DriveParameters::acceleration_feedforward, "-", "-", Range::kFraction, false, Axes::kBoth, false, {0, 1.5, 0.5, true}},
-  {"velocity_gain", &DriveParameters::velocity_gain, "N m s/rad", "N m s/rad", Range::kPositive, true, Axes::kBoth, false, {1e-6, 1e4, 1, true}},
-  {"integral_time", &DriveParameters::integral_time, "s", "s", Range::kNonNegative, false, Axes::kBoth, false, {1e-4, 10, 0.01, true}},
-  {"current_time_constant", &DriveParameters::current_time_constant, "s", "s", Range::kNonNegative, false, Axes::kBoth, false, {0, 0.1, 5e-4, true}},
-  {"torque_limit", &DriveParameters::torque_limit, "N m", "N m", Range::kNonNegative, false},
-  {"motor_inertia", &DriveParameters::motor_inertia, "kg m^2", "kg m^2", Range::kPositive, true, Axes::kBoth, false, {1e-7, 100, 1e-3, true}},
-  {"load_mass", &DriveParameters::load, "kg", "", Range::kNonNegative, false, Axes::kLinear, false, {0, 1e5, 100, true}},
-  {"load_inertia", &DriveParameters::load, "", "kg m^2", Range::kNonNegative, false, Axes::kRotary, false, {0, 1e5, 1, true}},
-  {"screw_lead", &DriveParameters::ratio, "mm", "", Range::kPositive, true, Axes::kLinear},
-  {"gear_ratio", &DriveParameters::ratio, "", "-", Range::kPositive, true, Axes::kRotary},
-  {"viscous_friction", &DriveParameters::viscous_friction, "N m s/rad", "N m s/rad", Range::kNonNegative, false, Axes::kBoth, false, {0, 100, 0.005, true}},
-  {"coulomb_friction", &DriveParameters::coulomb_friction, "N m", "N m", Range::kNonNegative, false, Axes::kBoth, false, {0, 1000, 0.1, true}},
-  {"static_friction", &DriveParameters::static_friction, "N m", "N m", Range::kNonNegative, false, Axes::kBoth, false, {0, 1000, 0.1, true}},
-  {"stribeck_velocity", &DriveParameters::stribeck_velocity, "rad/s", "rad/s", Range::kPositive, false, Axes::kBoth, false, {1e-3, 1e3, 1, true}},
-  {"backlash", &DriveParameters::backlash, "mm", "deg", Range::kNonNegative, false, Axes::kBoth, true, {0, 1, 0.001, true}},
-  {"stiffness", &DriveParameters::stiffness, "N m/rad", "N m/rad", Range::kNonNegative, false, Axes::kBoth, false, {1, 1e8, 500, true}},
-  {"damping", &DriveParameters::damping, "N m s/rad", "N m s/rad", Range::kNonNegative, false, Axes::kBoth, false, {0, 1e4, 0.05, true}},
-  {"position_feedback", &DriveParameters::position_feedback, "0 motor, 1 load", "0 motor, 1 load", Range::kSwitch, false},
+  {"position_gain", &DriveParameters::position_gain, "1/s", "1/s", Range::kPositive, true, Axes::kBoth, false, {0.5, 2000, 30, true}, 0.1, 10000},
+  {"velocity_feedforward", &DriveParameters::velocity_feedforward, "-", "-", Range::kFraction, false, Axes::kBoth, false, {0, 1.5, 0.5, true}, 0, 1.5},
+  {"acceleration_feedforward", &DriveParameters::acceleration_feedforward, "-", "-", Range::kFraction, false, Axes::kBoth, false, {0, 1.5, 0.5, true}, 0, 1.5},
+  {"velocity_gain", &DriveParameters::velocity_gain, "N m s/rad", "N m s/rad", Range::kPositive, true, Axes::kBoth, false, {1e-6, 1e4, 1, true}, 1e-09, 1e+06},
+  {"integral_time", &DriveParameters::integral_time, "s", "s", Range::kNonNegative, false, Axes::kBoth, false, {1e-4, 10, 0.01, true}, 1e-05, 1000},
+  {"current_time_constant", &DriveParameters::current_time_constant, "s", "s", Range::kNonNegative, false, Axes::kBoth, false, {0, 0.1, 5e-4, true}, 1e-06, 1},
+  {"torque_limit", &DriveParameters::torque_limit, "N m", "N m", Range::kNonNegative, false, Axes::kBoth, false, {0, 0, 0, false}, 1e-06, 1e+06},
+  {"motor_inertia", &DriveParameters::motor_inertia, "kg m^2", "kg m^2", Range::kPositive, true, Axes::kBoth, false, {1e-7, 100, 1e-3, true}, 1e-08, 1000},
+  {"load_mass", &DriveParameters::load, "kg", "", Range::kNonNegative, false, Axes::kLinear, false, {0, 1e5, 100, true}, 0.001, 1e+06},
+  {"load_inertia", &DriveParameters::load, "", "kg m^2", Range::kNonNegative, false, Axes::kRotary, false, {0, 1e5, 1, true}, 1e-09, 1e+06},
+  {"screw_lead", &DriveParameters::ratio, "mm", "", Range::kPositive, true, Axes::kLinear, false, {0, 0, 0, false}, 0.01, 10000},
+  {"gear_ratio", &DriveParameters::ratio, "", "-", Range::kPositive, true, Axes::kRotary, false, {0, 0, 0, false}, 0.001, 1e+06},
+  {"viscous_friction", &DriveParameters::viscous_friction, "N m s/rad", "N m s/rad", Range::kNonNegative, false, Axes::kBoth, false, {0, 100, 0.005, true}, 1e-09, 10000},
+  {"coulomb_friction", &DriveParameters::coulomb_friction, "N m", "N m", Range::kNonNegative, false, Axes::kBoth, false, {0, 1000, 0.1, true}, 1e-09, 100000},
+  {"static_friction", &DriveParameters::static_friction, "N m", "N m", Range::kNonNegative, false, Axes::kBoth, false, {0, 1000, 0.1, true}, 1e-09, 100000},
+  {"stribeck_velocity", &DriveParameters::stribeck_velocity, "rad/s", "rad/s", Range::kPositive, false, Axes::kBoth, false, {1e-3, 1e3, 1, true}, 1e-06, 1e+06},
+  {"backlash", &DriveParameters::backlash, "mm", "deg", Range::kNonNegative, false, Axes::kBoth, true, {0, 1, 0.001, true}, 1e-09, 10},
+  {"stiffness", &DriveParameters::stiffness, "N m/rad", "N m/rad", Range::kNonNegative, false, Axes::kBoth, false, {1, 1e8, 500, true}, 0.001, 1e+12},
+  {"damping", &DriveParameters::damping, "N m s/rad", "N m s/rad", Range::kNonNegative, false, Axes::kBoth, false, {0, 1e4, 0.05, true}, 1e-09, 1e+08},
+  {"position_feedback", &DriveParameters::position_feedback, "0 motor, 1 load", "0 motor, 1 load", Range::kSwitch, false, Axes::kBoth, false, {0, 0, 0, false}, 0, 1},
 };
 // clang-format on
 
@@ -150,6 +153,11 @@ Expected<std::optional<DriveParameters>> drive_parameters(const kin::Machine& m,
                          : k->range == Range::kFraction    ? "from 0 to 1.5"
                                                            : "0 or 1";
       return fail(v, fmt::format("must be {} [{}], got {}", want, unit, x));
+    }
+    const bool bounded = k->range == Range::kPositive || k->range == Range::kNonNegative;
+    if (bounded && x != 0 && (x < k->least || x > k->most)) {
+      return fail(v, fmt::format("must be from {:g} to {:g}{} [{}] on a real drive, got {:g}", k->least, k->most,
+                                 k->range == Range::kNonNegative ? " (or 0)" : "", unit, x));
     }
     set_parameter(p, v.name, x, rotary);
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <optional>
 
+#include "ndcomp/predictor/drive_figures.hpp"
 #include "ndcomp/predictor/servo.hpp"
 
 namespace ndcomp::pred {
@@ -33,7 +34,9 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     if (!m.has_axis[k]) continue;
     auto p = drive_parameters(m, k);
     if (!p) return Error{p.error()};
-    if (*p) drives[k].emplace(**p, m.interpolator, start[k], kin::is_rotary(k));
+    if (!*p) continue;
+    if (auto runs = check_drive_settles(m, k, **p); !runs) return Error{runs.error()};
+    drives[k].emplace(**p, m.interpolator, start[k], kin::is_rotary(k));
   }
   SimulationSummary summary;
   summary.feed_repairs = plan->repairs();
@@ -60,6 +63,14 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     }
     return true;
   };
+  // Every predicted position is a number, or the prediction is refused where it stops being one.
+  auto diverged = [&]() -> Error {
+    int axis = 0;
+    while (axis + 1 < kin::kAxisCount && std::isfinite(s.actual[axis])) ++axis;
+    return Error{fmt::format("{}:{}: error: the predicted motion of axis {} is not a number from t = {:.3f} s on: the "
+                             "drive model diverges; check axes.{}.servo ('ndcomp machine check {}')",
+                             program.file, s.line, kin::kAxisLetters[axis], s.t, kin::kAxisLetters[axis], m.file)};
+  };
   const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
   Interpolator ip(m, *plan);
   CommandSample c;
@@ -75,12 +86,16 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
       rapid = g->rapid;
     }
     step(c.q, line, rapid, c.index);
+    if (!s.actual.allFinite()) return diverged();
     if (g && c.index % 4096 == 0) report(passes, g->move);
   }
   if (ip.error()) return *ip.error();
   // The drives still lag the last command: hold it until they settle.
   const JointVector last = s.command;
-  for (std::size_t i = 0; i < settle && !in_position(); ++i) step(last, line, rapid, summary.samples);
+  for (std::size_t i = 0; i < settle && !in_position(); ++i) {
+    step(last, line, rapid, summary.samples);
+    if (!s.actual.allFinite()) return diverged();
+  }
   summary.duration_s = static_cast<double>(summary.samples - 1) * m.interpolator.period_s;
   return summary;
 }

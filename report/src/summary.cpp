@@ -94,6 +94,8 @@ Expected<nlohmann::json> read_compensation_summary(const std::string& file, std:
   } catch (const nlohmann::json::parse_error& e) {
     const Where w = where(text, e.byte > 0 ? e.byte - 1 : 0);  // nlohmann counts bytes from 1
     return Error{fmt::format("{}:{}:{}: error: not JSON: {}", file, w.line, w.column, e.what())};
+  } catch (const nlohmann::json::exception& e) {  // a number out of range (1e888) has no place
+    return Error{fmt::format("{}: error: not JSON: {}", file, e.what())};
   }
   if (const auto wrong = shape_error(summary)) return Error{fmt::format("{}: error: {}", file, *wrong)};
   return summary;

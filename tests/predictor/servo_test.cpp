@@ -264,6 +264,16 @@ TEST(Servo, BadServoTablesAreLocated) {
                 "axes.A.servo.stiffness: a two-mass drive needs its load"},
            Case{"position_gain = [3, 4]\nvelocity_gain = 1\nmotor_inertia = 1\ngear_ratio = 9\n",
                 "t.toml:35:17: error: axes.A.servo.position_gain: must be one number"},
+           // Positive but not a real drive's: NaN in every sample once (issue 23).
+           Case{"position_gain = 3\nvelocity_gain = 1\nmotor_inertia = 1e-300\ngear_ratio = 9\n",
+                "t.toml:37:17: error: axes.A.servo.motor_inertia: must be from 1e-08 to 1000 [kg m^2] on a real "
+                "drive, got 1e-300"},
+           Case{"position_gain = 1e9\nvelocity_gain = 1\nmotor_inertia = 1\ngear_ratio = 9\n",
+                "t.toml:35:17: error: axes.A.servo.position_gain: must be from 0.1 to 10000 [1/s] on a real drive, "
+                "got 1e+09"},
+           Case{"position_gain = 3\nvelocity_gain = 1\nmotor_inertia = 1\ngear_ratio = 9\nbacklash = 1e-300\n",
+                "t.toml:39:12: error: axes.A.servo.backlash: must be from 1e-09 to 10 (or 0) [deg] on a real drive, "
+                "got 1e-300"},
        }) {
     const kin::Machine m = machine_with_servo(c.lines);
     auto p = drive_parameters(m, kin::kA);

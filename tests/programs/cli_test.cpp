@@ -121,13 +121,18 @@ TEST_F(Cli, MachineCheckPassesTheShippedAndLocatesWhatIsWrong) {
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err, fmt::format("{}:{}: error: axes.X.servo.position_gain: must be positive [1/s], got -35\n",
                                path("m.toml"), line_col(gain + 16)));
-  // ... and a drive whose discrete loop cannot settle.
-  write("m.toml", std::string(text).replace(gain, 18, "position_gain = 1e9"));
+  // ... and a drive whose discrete loop cannot settle (a position gain far above its velocity
+  // loop's bandwidth): refused by every prediction too, with nothing written.
+  write("m.toml", std::string(text).replace(gain, 18, "position_gain = 9000"));
+  const std::string unstable = fmt::format("{}:{}: error: axes.X.servo: the drive's loop does not settle at servo "
+                                           "period 0.000125 s", path("m.toml"), line_col(gain + 16));
   r = ndcomp(fmt::format("machine check '{}'", path("m.toml")));
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find(fmt::format("{}:{}: error: axes.X.servo: the drive's loop does not settle", path("m.toml"),
-                                   line_col(gain + 16))),
-            std::string::npos) << r.err;
+  EXPECT_EQ(r.err.substr(0, unstable.size()), unstable) << r.err;
+  r = ndcomp(fmt::format("simulate {} -m '{}' -o '{}'", kExample, path("m.toml"), path("t.csv")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.substr(0, unstable.size()), unstable) << r.err;
+  EXPECT_FALSE(fs::exists(path("t.csv")));
 }
 
 TEST_F(Cli, MachineShowGivesTheFileValuesAndTheToolPoseAtAPose) {

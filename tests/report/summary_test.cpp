@@ -53,6 +53,8 @@ TEST(Summary, DeepNestingIsRefusedWhereItExceedsTheBound) {
 
 TEST(Summary, NotJsonIsLocated) {
   EXPECT_EQ(error_of("{\n  \"points\": 3,\n  x\n}").substr(0, 26), "s.json:3:3: error: not JSO");
+  // A number JSON cannot hold is not a parse error to nlohmann (the summary fuzzer's first find).
+  EXPECT_EQ(error_of("[1e888]").substr(0, 25), "s.json: error: not JSON: ");
 }
 
 }  // namespace

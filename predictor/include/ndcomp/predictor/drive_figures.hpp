@@ -5,6 +5,8 @@
 
 #include <optional>
 
+#include "ndcomp/core/expected.hpp"
+
 #include "ndcomp/kinematics/machine.hpp"
 #include "ndcomp/predictor/servo.hpp"
 
@@ -12,7 +14,8 @@ namespace ndcomp::pred {
 
 struct DriveFigures {
   /// False when the loop does not settle: a ramp's following error still changes after 60 s of
-  /// motion, or a response grows without bound. The bandwidths and the following error are then nullopt.
+  /// motion (more for a slow loop: 200 / Kp + 20 Tn more, up to an hour), or a response grows
+  /// without bound. The bandwidths and the following error are then nullopt.
   bool stable = true;
   /// -3 dB bandwidth of the drive (load position over command, its feed-forward included) for a
   /// small sine, with friction, backlash and the torque limit set aside [Hz]; nullopt when the response stays
@@ -29,6 +32,12 @@ struct DriveFigures {
 };
 
 DriveFigures drive_figures(const DriveParameters& p, const kin::InterpolatorSettings& s, bool rotary);
+
+/// Refuses a drive whose discrete loop does not settle (its following error on a 1,000 /min
+/// ramp keeps changing: unstable, or oscillating in its torque limit), named at its
+/// `position_gain` in the machine file: the check of every prediction and of `machine check`.
+/// A stable drive settles within a few seconds of simulated motion (milliseconds to run).
+Expected<bool> check_drive_settles(const kin::Machine& m, int axis, const DriveParameters& p);
 
 /// |x / c| of the position loop for a command c = sin(2 pi f t) (unit amplitude, axis units),
 /// after it has settled: the quantity `bandwidth_hz` is the -3 dB point of.
