@@ -137,6 +137,10 @@ Runner add_estimate_command(CLI::App& app) {
       samples.actual.push_back(actual->tips[r]);
       samples.actual_axis.push_back(actual->axes[r]);
     }
+    if (auto moves = est::require_motion(samples, o->trace); !moves) {
+      report(moves.error());
+      return kExitBadInput;
+    }
     const est::Estimate result = [&] {
       Progress progress("estimate", o->quiet);
       options.progress = [&](std::size_t done, std::size_t total) {

@@ -1,5 +1,7 @@
 #include "ndcomp/estimator/estimate.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -189,6 +191,21 @@ void append_errors_row(std::string& out, double t, std::uint32_t block, const Sa
     append_fixed(out, v, 9);
   }
   out += '\n';
+}
+
+Expected<bool> require_motion(const ToolSamples& s, const std::string& file) {
+  auto reach = [](const std::vector<Vec3>& tips) {
+    double r = 0;
+    for (const Vec3& p : tips) r = std::max(r, (p - tips.front()).norm());
+    return r;
+  };
+  for (const auto* tips : {&s.actual, &s.command}) {
+    if (tips->empty() || reach(*tips) > kStillMm) continue;
+    return Error{fmt::format("{}: error: the {} tool tip does not move in the trace's {} samples (all within {:g} mm "
+                             "of the first): no path to measure",
+                             file, tips == &s.actual ? "actual" : "command", tips->size(), kStillMm)};
+  }
+  return true;
 }
 
 }  // namespace ndcomp::est

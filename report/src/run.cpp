@@ -66,6 +66,7 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
     return Error{fmt::format("{}: error: {} samples outside the rapid moves of {}, at least 2 needed", trace.file,
                              samples.actual.size(), program.file)};
   }
+  if (auto moves = est::require_motion(samples, trace.file); !moves) return Error{moves.error()};
   r.measured = comp::measure_samples(ideal, std::move(samples), trace.t.back() - trace.t.front());
   r.source = "measured: " + trace.file;
   r.worst = worst_places(r, kWorstPlaces);

@@ -1019,6 +1019,10 @@ TEST_F(Cli, EstimateRefusesBadTracesWithoutWritingAnything) {
            Case{"unit.csv", head + row0 + "0.001,1,0,0,0,0,1,1,0,0,0.1,0,0.98\n", 1,
                 "unit.csv:3: error: the tool axis (i_act, j_act, k_act) = (0.1, 0, 0.98) is not a unit vector: its "
                 "length is 0.985089"},
+           // A machine that stood still while it logged (it was measured as ND 0, or as 100 mm).
+           Case{"still.csv", head + row0 + "0.001,0,0,0,0,0,1,0.0005,0,0,0,0,1\n" + "0.002,0,0,0,0,0,1,0,0,0,0,0,1\n", 1,
+                "still.csv: error: the actual tool tip does not move in the trace's 3 samples (all within 0.001 mm of "
+                "the first): no path to measure"},
        }) {
     write(c.name, c.text);
     const RunResult r = ndcomp(fmt::format("estimate '{}' -o '{}' --summary '{}'", path(c.name), path("out.csv"),
@@ -1028,6 +1032,12 @@ TEST_F(Cli, EstimateRefusesBadTracesWithoutWritingAnything) {
     EXPECT_FALSE(fs::exists(path("out.csv"))) << c.name;
     EXPECT_FALSE(fs::exists(path("out.json"))) << c.name;
   }
+  // The report measures a trace as estimate does.
+  RunResult still = ndcomp(fmt::format("report --original {0} --compensated {0} --original-trace '{1}' -q -o '{2}'",
+                                       kExample, path("still.csv"), path("r.html")));
+  EXPECT_EQ(still.code, 1);
+  EXPECT_NE(still.err.find("still.csv: error: the actual tool tip does not move"), std::string::npos) << still.err;
+  EXPECT_FALSE(fs::exists(path("r.html")));
   // A program without feed moves measures nothing; the output never overwrites the trace.
   write("good.csv", head + row0 + row1);
   write("rapid.nc", "G21 G90\nG00 X10\n");

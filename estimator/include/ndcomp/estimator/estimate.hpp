@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "ndcomp/core/expected.hpp"
 #include "ndcomp/estimator/ideal_path.hpp"
 #include "ndcomp/estimator/zone.hpp"
 #include "ndcomp/kinematics/trace.hpp"
@@ -27,6 +28,13 @@ struct ToolSamples {
     actual_axis.push_back(s.actual_pose.axis);
   }
 };
+
+/// A trace whose tool tip stays within this of its first sample did not move [mm].
+inline constexpr double kStillMm = 1e-3;
+
+/// Refuses samples with no path to measure: the command or the actual tool tip stays within
+/// kStillMm of its first sample (a machine that stood still while it logged).
+Expected<bool> require_motion(const ToolSamples& s, const std::string& file);
 
 struct EstimateOptions {
   ZoneOptions zone;
