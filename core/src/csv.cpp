@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <unordered_set>
+
+#include "ndcomp/core/text.hpp"
 
 namespace ndcomp {
 namespace {
@@ -39,9 +42,10 @@ CsvResult parse_csv(const std::string& file, std::string_view text, const CsvOpt
   CsvResult result;
   Diagnostics d(file, o.max_errors);
   CsvTable t;
-  std::size_t pos = 0;
+  std::size_t pos = text.starts_with(kUtf8Bom) ? kUtf8Bom.size() : 0;  // an editor's mark, not a column's name
   std::uint32_t line = 0;
   bool header = true;
+  std::unordered_set<std::string_view> names;  // of the header, for duplicates in linear time
   while (pos < text.size() && !d.saturated()) {
     const char* nl = static_cast<const char*>(std::memchr(text.data() + pos, '\n', text.size() - pos));
     const std::size_t eol = nl ? static_cast<std::size_t>(nl - text.data()) : text.size();
@@ -67,7 +71,7 @@ CsvResult parse_csv(const std::string& file, std::string_view text, const CsvOpt
         if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') cell = cell.substr(1, cell.size() - 2);
         if (cell.empty()) {
           d.error(at, fmt::format("column {} of the header has no name", index + 1));
-        } else if (t.column(cell)) {
+        } else if (!names.insert(cell).second) {
           d.error(at, fmt::format("column \"{}\" appears twice in the header", shown(cell)));
         }
         t.columns.emplace_back(cell);

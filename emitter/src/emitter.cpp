@@ -38,7 +38,9 @@ std::uint32_t value_offset(const Program& p, const Word& w) {
 /// Terminator of the line of block b ("\r\n", "\n" or none at the end of the file).
 std::string_view terminator(const Program& p, const Block& b) {
   const std::size_t end = b.offset + b.length;
-  if (end < p.source.size() && p.source[end] == '\r') return "\r\n";
+  if (end < p.source.size() && p.source[end] == '\r') {
+    return end + 1 < p.source.size() && p.source[end + 1] == '\n' ? "\r\n" : "\r";  // CR only: classic Mac OS
+  }
   if (end < p.source.size()) return "\n";
   return "";
 }

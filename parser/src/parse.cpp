@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "ndcomp/core/memory.hpp"
+#include "ndcomp/core/text.hpp"
 #include "ndcomp/parser/program.hpp"
 
 namespace ndcomp::nc {
@@ -89,13 +90,15 @@ class Parser {
     bool trailer = false;    // past the closing '%'
     bool seen_content = false;
     std::uint32_t line = 0;
-    std::size_t pos = 0;
+    std::size_t pos = src_.starts_with(kUtf8Bom) ? kUtf8Bom.size() : 0;  // an editor's mark, kept
+    // Lines end in LF or CR LF; a file without any LF ends them in CR (classic Mac OS).
+    const char line_end = src_.find('\n') == std::string::npos && src_.find('\r') != std::string::npos ? '\r' : '\n';
     while (pos < src_.size() && !d_.saturated()) {
-      const char* nl = static_cast<const char*>(std::memchr(src_.data() + pos, '\n',
+      const char* nl = static_cast<const char*>(std::memchr(src_.data() + pos, line_end,
                                                             src_.size() - pos));
       const std::size_t eol = nl ? static_cast<std::size_t>(nl - src_.data()) : src_.size();
       std::size_t end = eol;
-      if (end > pos && src_[end - 1] == '\r') --end;
+      if (line_end == '\n' && end > pos && src_[end - 1] == '\r') --end;
       Block block;
       block.offset = static_cast<std::uint32_t>(pos);
       block.length = static_cast<std::uint32_t>(end - pos);

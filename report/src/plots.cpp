@@ -133,14 +133,16 @@ Plot convergence(const nlohmann::json& iterations, std::size_t best) {
                             1e3 * i["nd_rms_mm"].get<double>(), 1e3 * i["classic_max_mm"].get<double>(),
                             1e3 * i["form_error_mm"].get<double>());
   }
+  // A tic per iteration while they can be read (gnuplot took minutes over 100,000 of them).
+  constexpr std::size_t kTicPerIteration = 40;
   p.script += fmt::format(
-      "EOD\nset logscale y\nset format y '%g'\nset grid\nset xtics 1\nset xlabel 'iteration'\n"
+      "EOD\nset logscale y\nset format y '%g'\nset grid\n{1}set xlabel 'iteration'\n"
       "set ylabel 'predicted error [µm]'\nset key outside right top vertical\n"
       "set arrow from {0}, graph 0 to {0}, graph 1 nohead dt 2 lc rgb 'black'\n"
       "plot $it using 1:2 with linespoints pt 7 lw 1.5 title 'ND MAX', $it using 1:3 with linespoints pt 5 "
       "title 'ND RMS', $it using 1:4 with linespoints pt 9 title 'classical MAX', $it using 1:5 with "
       "linespoints pt 13 title 'form error 2 xi'\n",
-      best);
+      best, iterations.size() <= kTicPerIteration ? "set xtics 1\n" : "");
   return p;
 }
 

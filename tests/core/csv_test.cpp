@@ -28,6 +28,22 @@ TEST(Csv, ReadsColumnsByNameWithEmptyCellsAsNaN) {
   EXPECT_EQ(t.lines[1], 4u);  // the blank line 3 is skipped, lines still count
 }
 
+TEST(Csv, ByteOrderMarkIsNotPartOfTheFirstColumnsName) {
+  const CsvResult r = parse_csv("t.csv", "\xEF\xBB\xBFt,X_cmd\n0,1\n");
+  ASSERT_TRUE(r.table);
+  EXPECT_EQ(r.table->columns[0], "t");
+}
+
+TEST(Csv, DuplicateColumnsOfAWideHeaderAreFound) {
+  // 200,000 columns: the check was quadratic (over 60 s).
+  std::string header = "t";
+  for (int i = 1; i < 200000; ++i) header += ",c" + std::to_string(i);
+  const std::size_t column = header.size() + 2;  // after the comma
+  header += ",c77777\n";
+  EXPECT_EQ(first_error(header + "0\n"),
+            "t.csv:1:" + std::to_string(column) + ": error: column \"c77777\" appears twice in the header");
+}
+
 TEST(Csv, ErrorsNameLineColumnAndText) {
   EXPECT_EQ(first_error(""), "t.csv: error: no header line: the file is empty");
   EXPECT_EQ(first_error("t,X,X\n"), "t.csv:1:5: error: column \"X\" appears twice in the header");

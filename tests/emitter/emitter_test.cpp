@@ -18,6 +18,23 @@ TEST(Emit, UneditedProgramIsByteIdentical) {
   EXPECT_EQ(emit(program(text), ProgramEdit{}), text);
 }
 
+TEST(Emit, ByteOrderMarkAndClassicMacLineEndsAreKept) {
+  // A BOM refused the file once ("unexpected"); CR-only line ends made it one block.
+  const std::string bom = "\xEF\xBB\xBFG21 G90\nG1 X10 F100\n";
+  const nc::Program a = program(bom);
+  ASSERT_EQ(a.blocks.size(), 2u);
+  EXPECT_EQ(emit(a, ProgramEdit{}), bom);
+  const std::string cr = "G21 G90\rG1 X10 F100\rG1 Y5\r";
+  const nc::Program b = program(cr);
+  ASSERT_EQ(b.blocks.size(), 3u);
+  EXPECT_EQ(b.blocks[2].line, 3u);
+  EXPECT_EQ(emit(b, ProgramEdit{}), cr);
+  // Inserted blocks end their lines as the program does.
+  ProgramEdit e;
+  e.insert_after(1, 1, {{'X', 11.0}});
+  EXPECT_EQ(emit(b, e).find("G1 X10 F100\rG1 X11"), 0u + std::string("G21 G90\r").size());
+}
+
 TEST(Emit, EditedValuesKeepTheSourceNumberStyle) {
   const auto p = program("N10 G01 X10.500 Y-.25 Z3. A+1.0 F1000 (cut)\nG0 Z50\n");
   ProgramEdit e;

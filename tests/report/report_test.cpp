@@ -104,6 +104,15 @@ TEST(Report, EveryPlotRendersAsSvgAndPng) {
     EXPECT_EQ(png->substr(0, 8), "\x89PNG\r\n\x1a\n") << p.id;
   }
   EXPECT_EQ(ids, (std::vector<std::string>{"errors", "chromatogram", "convergence", "following", "corrections"}));
+  // A long summary is plotted with gnuplot's own tics (one per iteration took minutes over
+  // 100,000 iterations).
+  nlohmann::json many = summary;
+  for (int k = 0; k < 10000; ++k) many["iterations"].push_back(summary["iterations"][1]);
+  for (const report::Plot& p : report::plots(s.inputs(many))) {
+    if (p.id != std::string("convergence")) continue;
+    EXPECT_EQ(p.script.find("set xtics 1\n"), std::string::npos);
+    EXPECT_TRUE(report::render(p, report::Format::kSvg));
+  }
   // Without the compensation's summary there is no convergence to show.
   ids.clear();
   for (const report::Plot& p : report::plots(s.inputs())) ids.push_back(p.id);

@@ -8,8 +8,12 @@
 #include <cmath>
 #include <iterator>
 #include <string>
+#include <string_view>
 
 namespace ndcomp {
+
+/// The UTF-8 byte order mark some editors put first in a text file: skipped by the readers.
+inline constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
 
 /// Appends a formatted string to `out` (fmt::format_to into a std::string).
 template <typename... T>
