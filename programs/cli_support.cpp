@@ -113,14 +113,30 @@ std::optional<LoadedProgram> load_program(const std::string& path,
   return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath)};
 }
 
-Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_path, std::string_view summary,
-                                   const std::vector<std::string>& protected_inputs) {
-  if (summary_path.empty()) return out.commit();
-  auto file = OutputFile::open(summary_path, {.protected_inputs = protected_inputs});
-  if (!file) return Error{file.error()};
-  if (auto w = file->write(summary); !w) return w;
-  if (auto c = out.commit(); !c) return c;
-  return file->commit();
+std::optional<OutputWithSummary> open_outputs(const std::string& output, const std::string& summary_path,
+                                              const std::vector<std::string>& protected_inputs) {
+  auto main = OutputFile::open(output, {.protected_inputs = protected_inputs});
+  if (!main) {
+    report(main.error());
+    return std::nullopt;
+  }
+  OutputWithSummary files{std::move(*main), std::nullopt};
+  if (summary_path.empty()) return files;
+  auto summary = OutputFile::open(summary_path, {.protected_inputs = protected_inputs});
+  if (!summary) {
+    report(summary.error());
+    return std::nullopt;
+  }
+  files.summary.emplace(std::move(*summary));
+  return files;
+}
+
+Expected<bool> OutputWithSummary::commit(std::string_view summary_text) {
+  if (summary) {
+    if (auto w = summary->write(summary_text); !w) return w;
+  }
+  if (auto c = main.commit(); !c) return c;
+  return summary ? summary->commit() : Expected<bool>{true};
 }
 
 void add_json_flag(CLI::App& cmd, bool& json, const std::string& output) {

@@ -56,10 +56,18 @@ std::optional<LoadedProgram> load_program(const std::string& path,
 /// Reads a machine file or shipped machine, printing its diagnostics; nullopt on error.
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name);
 
-/// Commits `out` and, unless `summary_path` is empty, the summary JSON text with it: both files
-/// appear only when both are complete.
-Expected<bool> commit_with_summary(OutputFile& out, const std::string& summary_path, std::string_view summary,
-                                   const std::vector<std::string>& protected_inputs);
+/// A command's main output and its summary JSON (`--summary`, empty: none), opened before the
+/// work, so that an output that cannot be written is told at once, not after a long run; both
+/// files appear only once both are complete.
+struct OutputWithSummary {
+  OutputFile main;
+  std::optional<OutputFile> summary;
+  /// Writes the summary and commits both.
+  Expected<bool> commit(std::string_view summary_text);
+};
+/// Opens both (printing the error, and nullopt, where one cannot be).
+std::optional<OutputWithSummary> open_outputs(const std::string& output, const std::string& summary_path,
+                                              const std::vector<std::string>& protected_inputs);
 
 /// Adds `--json` to a command whose `-o` file is its main output: the summary JSON on standard
 /// output in place of the table; refused (usage error) with `-o -`, which takes standard output.

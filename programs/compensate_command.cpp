@@ -71,6 +71,8 @@ Runner add_compensate_command(CLI::App& app) {
   o->read.add_to(*cmd);
   return [o]() {
     if (!distinct_outputs("compensate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
+    auto out = open_outputs(o->output, o->summary, {o->program, o->machine});
+    if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_dialect(*machine);
@@ -157,9 +159,8 @@ Runner add_compensate_command(CLI::App& app) {
       table += fmt::format("  written: {} points held at the cap ({} mm, {} deg), {} held back at an axis limit\n",
                            b.capped, o->settings.cap_mm, o->cap_deg, b.at_limit);
     }
-    auto out = OutputFile::open(o->output, {.protected_inputs = {o->program, o->machine}});
-    Expected<bool> written = out ? out->write(text) : Expected<bool>{Error{out.error()}};
-    if (written) written = commit_with_summary(*out, o->summary, json_text(j), {o->program, o->machine});
+    Expected<bool> written = out->main.write(text);
+    if (written) written = out->commit(json_text(j));
     if (!written) {
       report(written.error());
       return kExitBadInput;

@@ -62,6 +62,8 @@ Runner add_estimate_command(CLI::App& app) {
   o->read.add_to(*cmd);
   return [o]() {
     if (!distinct_outputs("estimate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
+    auto out = open_outputs(o->output, o->summary, {o->trace, o->program, o->machine});
+    if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_dialect(*machine);
@@ -150,20 +152,15 @@ Runner add_estimate_command(CLI::App& app) {
     }();
 
     // The errors CSV, in pieces of about 4 MB.
-    auto out = OutputFile::open(o->output, {.protected_inputs = {o->trace, o->program, o->machine}});
-    if (!out) {
-      report(out.error());
-      return kExitBadInput;
-    }
     std::string piece = est::errors_csv_header();
     Expected<bool> written = true;
     for (std::size_t k = 0; k < result.samples.size() && written; ++k) {
       const est::SampleError& e = result.samples[k];
       const std::size_t r = rows[k];
       est::append_errors_row(piece, trace->t[r], trace->block.empty() ? 0 : trace->block[r], e);
-      if (piece.size() >= (4u << 20)) written = out->write(std::exchange(piece, {}));
+      if (piece.size() >= (4u << 20)) written = out->main.write(std::exchange(piece, {}));
     }
-    if (written) written = out->write(piece);
+    if (written) written = out->main.write(piece);
     if (!written) {
       report(written.error());
       return kExitBadInput;
@@ -191,7 +188,7 @@ Runner add_estimate_command(CLI::App& app) {
     j["transform"] = {{"rx", m.rx}, {"ry", m.ry}, {"rz", m.rz}, {"tx", m.t.x()}, {"ty", m.t.y()}, {"tz", m.t.z()}};
     j["resolves"] = result.resolves;
     j["support"] = result.support;
-    written = commit_with_summary(*out, o->summary, json_text(j), {o->trace, o->program, o->machine});
+    written = out->commit(json_text(j));
     if (!written) {
       report(written.error());
       return kExitBadInput;

@@ -104,6 +104,11 @@ Runner add_identify_command(CLI::App& app) {
   cmd->add_flag("--json", o->json, "Print the fit as JSON (schema in the README)");
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
   return [o]() {
+    auto out = OutputFile::open(o->output, {.protected_inputs = {o->machine, o->log}});  // before the fit
+    if (!out) {
+      report(out.error());
+      return kExitBadInput;
+    }
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     const auto text = read_file(o->log);
@@ -137,9 +142,8 @@ Runner add_identify_command(CLI::App& app) {
       report(original.error());
       return kExitBadInput;
     }
-    const auto written = write_file_atomically(
-        o->output, pred::updated_machine_text(*original, *machine, *id),
-        {.protected_inputs = {o->machine, o->log}});
+    auto written = out->write(pred::updated_machine_text(*original, *machine, *id));
+    if (written) written = out->commit();
     if (!written) {
       report(written.error());
       return kExitBadInput;

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <charconv>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -67,6 +68,13 @@ namespace {
 
 std::string errno_text() { return std::strerror(errno); }
 
+/// Whether `path` is the file standard input reads (`ndcomp check - --emit p.nc < p.nc`).
+bool is_standard_input(const std::string& path) {
+  struct stat in {}, out {};
+  return ::fstat(STDIN_FILENO, &in) == 0 && ::stat(path.c_str(), &out) == 0 && S_ISREG(in.st_mode) &&
+         in.st_dev == out.st_dev && in.st_ino == out.st_ino;
+}
+
 bool write_all(int fd, std::string_view content) {
   while (!content.empty()) {
     const ssize_t n = ::write(fd, content.data(), content.size());
@@ -79,13 +87,44 @@ bool write_all(int fd, std::string_view content) {
   return true;
 }
 
+/// Removes the temporaries `prefix`PID-XXXXXX in `dir` whose process no longer runs: what a run
+/// killed by SIGKILL (no handler can run) left of the same output.
+void remove_stale_temporaries(const std::filesystem::path& dir, const std::string& prefix) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with(prefix)) continue;
+    long pid = 0;
+    const auto [end, error] = std::from_chars(name.data() + prefix.size(), name.data() + name.size(), pid);
+    if (error != std::errc() || end == name.data() + name.size() || *end != '-' || pid <= 0) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) std::filesystem::remove(e.path(), ec);
+  }
+}
+
+/// Reads a stream to its end, or to one byte past `max_bytes` (then refused by the caller).
+std::string read_stream(std::istream& in, std::size_t max_bytes) {
+  std::array<char, 1 << 16> chunk;
+  std::string content;
+  content.reserve(max_bytes + chunk.size());  // address space only: no doubling to twice the bound
+  while (content.size() <= max_bytes && in.read(chunk.data(), chunk.size()).gcount() > 0) {
+    content.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  content.shrink_to_fit();
+  return content;
+}
+
+Error too_large(const std::string& path, std::size_t max_bytes) {
+  const std::string bound = max_bytes >= (1u << 20) ? fmt::format("{} MiB", max_bytes >> 20) : fmt::format("{} bytes", max_bytes);
+  return Error{fmt::format("{}: error: larger than the {} an input may have", path, bound)};
+}
+
 }  // namespace
 
-Expected<std::string> read_file(const std::string& path) {
+Expected<std::string> read_file(const std::string& path, std::size_t max_bytes) {
   if (path == "-") {
-    std::ostringstream buffer;
-    buffer << std::cin.rdbuf();
-    return buffer.str();
+    std::string content = read_stream(std::cin, max_bytes);
+    if (content.size() > max_bytes) return too_large("<stdin>", max_bytes);
+    return content;
   }
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
@@ -97,14 +136,16 @@ Expected<std::string> read_file(const std::string& path) {
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
   if (size > 0) {
+    if (static_cast<std::size_t>(size) > max_bytes) return too_large(path, max_bytes);
     reserve_huge(content, static_cast<std::size_t>(size));
     content.resize(static_cast<std::size_t>(size));
     in.seekg(0, std::ios::beg);
     in.read(content.data(), size);
-  } else {  // a pipe or a special file: read until the end
+  } else {  // a pipe or a special file: read until the end (/dev/zero has none)
     in.clear();
     in.seekg(0, std::ios::beg);
-    content.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    content = read_stream(in, max_bytes);
+    if (content.size() > max_bytes) return too_large(path, max_bytes);
   }
   if (in.bad()) return Error{fmt::format("{}: error: read failed: {}", path, errno_text())};
   return content;
@@ -120,8 +161,10 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
   }
   std::error_code ec;
   for (const std::string& input : options.protected_inputs) {
-    if (input != "-" && !options.allow_overwrite_input && fs::exists(path, ec) && fs::equivalent(path, input, ec)) {
-      return Error{fmt::format("{}: error: output would overwrite the input {}; choose another output", path, input)};
+    if (options.allow_overwrite_input || input.empty() || !fs::exists(path, ec)) continue;
+    if (input == "-" ? is_standard_input(path) : fs::equivalent(path, input, ec)) {
+      return Error{fmt::format("{}: error: output would overwrite the input {}; choose another output", path,
+                               input == "-" ? "(standard input)" : input)};
     }
   }
   if (fs::is_directory(path, ec)) {
@@ -142,10 +185,14 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
   if (ec) return Error{fmt::format("{}: error: cannot resolve output link: {}", path, ec.message())};
   f.target_ = target.string();
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::string name = ".";
-  name += target.filename().string();
-  name += ".ndcomp-XXXXXX";
-  f.temporary_ = (dir / name).string();
+  // ".NAME.ndcomp-PID-XXXXXX", NAME shortened where the whole would pass the 255 bytes a name
+  // may have; the process id tells a temporary that a killed run left (SIGKILL) from a live one.
+  constexpr std::size_t kNameMax = 255;
+  const std::string pid = std::to_string(::getpid());
+  const std::string stem = target.filename().string();
+  const std::string prefix = fmt::format(".{}.ndcomp-", std::string_view(stem).substr(0, kNameMax - 16 - pid.size()));
+  remove_stale_temporaries(dir, prefix);
+  f.temporary_ = (dir / fmt::format("{}{}-XXXXXX", prefix, pid)).string();
   f.fd_ = ::mkstemp(f.temporary_.data());
   if (f.fd_ < 0) {
     f.temporary_.clear();

@@ -490,6 +490,10 @@ class Parser {
 
   void expect_close(std::uint32_t open) {
     skip_space();
+    if (pos_ < end_ && (src_[pos_] == 'e' || src_[pos_] == 'E') && pos_ > 0 && is_digit(src_[pos_ - 1])) {
+      // Not a word inside brackets: a number written as in C ("1e3").
+      throw LineError{pos_, "exponent notation ('1e3') is not NC syntax; write the number out (1000)"};
+    }
     if (pos_ >= end_ || src_[pos_] != ']') throw LineError{open, "'[' without matching ']'"};
     ++pos_;
   }

@@ -156,6 +156,9 @@ struct BlockError {
   std::string message;
 };
 
+/// An arc radius beyond any machine's travel [mm].
+constexpr double kLargestRadiusMm = 1e6;
+
 /// The program's expansion reached ResolveOptions::max_moves: resolving stops.
 struct TooManyMoves {};
 
@@ -914,6 +917,10 @@ class Resolver {
         throw BlockError{w_.at('R'), "arc with both R and a centre offset"};
       }
       const double r = w_['R'] * unit_scale();
+      if (std::fabs(r) > kLargestRadiusMm) {  // its centre is lost in rounding: a line, or a circle of 6e63 mm
+        throw BlockError{w_.at('R'), fmt::format("R{:g} mm is larger than any machine's arc (at most {:g} mm); "
+                                                 "program a line", std::fabs(r), kLargestRadiusMm)};
+      }
       const double d1 = e1 - s1, d2 = e2 - s2;
       const double chord = std::hypot(d1, d2);
       if (chord < 1e-9) {

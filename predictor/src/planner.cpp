@@ -205,6 +205,11 @@ Expected<bool> FeedPlanner::next(PlannedSegment& out) {
     v0_ = v1;
   }
   clock_ += duration;
+  if (clock_ > options_.longest_motion_s) {  // F0.00001 or G4 P1e9: a prediction of years
+    return Error{fmt::format("{}:{}: error: the program's motion lasts longer than {:g} h by this block ({:.4g} s "
+                             "of it); is its feed or dwell what was meant?",
+                             source_.file(), g.line, options_.longest_motion_s / 3600, duration)};
+  }
   const bool last = ahead_.size() == 1 && source_done_;
   if (g.stop_at_end || v0_ == 0) {
     v0_ = 0;

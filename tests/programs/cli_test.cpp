@@ -273,6 +273,47 @@ TEST_F(Cli, WriteErrorsOnStandardOutputAreErrors) {
   }
 }
 
+TEST_F(Cli, OutputsAreOpenedBeforeTheWork) {
+  // A folder that cannot take the output is told at once, before the input is even read (it
+  // was found after the whole run: 45 minutes for a long program).
+  write("bad.nc", "G0 X1\nG2 X10 Y0 R2 F100\n");
+  write("bad.csv", "t,q\n0,1\n");
+  const std::string missing = path("no/such/dir/out");
+  for (const std::string& cmd : {fmt::format("compensate '{}' -o '{}'", path("bad.nc"), missing),
+                                 fmt::format("estimate '{}' -o '{}'", path("bad.csv"), missing),
+                                 fmt::format("identify '{}' -o '{}'", path("bad.csv"), missing)}) {
+    const RunResult r = ndcomp(cmd);
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_EQ(r.err, missing + ": error: cannot create output: No such file or directory\n") << cmd;
+  }
+}
+
+TEST_F(Cli, StandardInputIsAnInputToo) {
+  write("in.nc", "G0 X1\n");
+  const std::string cmd = fmt::format("cd '{}' && '{}' check - --emit '{}' < '{}' 2>'{}'", NDCOMP_SOURCE_DIR,
+                                      NDCOMP_EXE, path("in.nc"), path("in.nc"), path("err.txt"));
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 1);
+  EXPECT_EQ(test::slurp(path("err.txt")),
+            path("in.nc") + ": error: output would overwrite the input (standard input); choose another output\n");
+  EXPECT_EQ(test::slurp(path("in.nc")), "G0 X1\n");
+}
+
+TEST_F(Cli, MotionOfMoreThanADayIsRefusedAtItsBlock) {
+  // A dwell of 31 years, a feed of 0.00001 mm/min: predictions that would run for years.
+  write("dwell.nc", "G21 G90 G94\nG1 X10 F100\nG4 P1000000000\nG1 X20\n");
+  write("slow.nc", "G21 G90 G94\nG1 X10 F0.00001\n");
+  RunResult r = ndcomp(fmt::format("simulate '{}' -o '{}'", path("dwell.nc"), path("t.csv")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, path("dwell.nc") + ":3: error: the program's motion lasts longer than 24 h by this block (1e+09 s "
+                                      "of it); is its feed or dwell what was meant?\n");
+  r = ndcomp(fmt::format("compensate '{}' -o '{}'", path("slow.nc"), path("c.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, path("slow.nc") + ":2: error: the program's motion lasts longer than 24 h by this block (6e+07 s "
+                                     "of it); is its feed or dwell what was meant?\n");
+  EXPECT_FALSE(fs::exists(path("t.csv")));
+  EXPECT_FALSE(fs::exists(path("c.nc")));
+}
+
 TEST_F(Cli, CheckPrintsASummary) {
   const RunResult r = ndcomp(fmt::format("check {}", kExample));
   EXPECT_EQ(r.code, 0) << r.err;

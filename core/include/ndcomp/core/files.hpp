@@ -1,6 +1,7 @@
 #pragma once
 /// Reading whole files and writing output files atomically.
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -9,8 +10,12 @@
 
 namespace ndcomp {
 
-/// Reads a whole file ("-" reads standard input). The error names the path and the reason.
-Expected<std::string> read_file(const std::string& path);
+/// The largest input ndcomp reads (a program, a trace, a machine file, a summary) [bytes].
+inline constexpr std::size_t kMaxInputBytes = std::size_t{1} << 30;
+
+/// Reads a whole file ("-" reads standard input), refusing more than `max_bytes` (a device such
+/// as /dev/zero never ends). The error names the path and the reason.
+Expected<std::string> read_file(const std::string& path, std::size_t max_bytes = kMaxInputBytes);
 
 /// Options for write_file_atomically.
 struct WriteOptions {

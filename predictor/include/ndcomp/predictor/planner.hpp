@@ -61,6 +61,9 @@ struct PlannerOptions {
   /// ends there would.
   std::size_t max_ahead = std::size_t{1} << 16;
   std::size_t first_ahead = 64;  ///< read ahead at first (doubled while not enough)
+  /// The longest motion a program may last [s]: a day of machining, far above any program's;
+  /// beyond it the prediction is refused at the block that passes it (F0.00001, G4 P1e9).
+  double longest_motion_s = 24 * 3600.0;
 };
 
 /// Plans the segments of `source` (read from where it stands) with the limits lowered by `cuts`.
