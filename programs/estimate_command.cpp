@@ -187,6 +187,7 @@ Runner add_estimate_command(CLI::App& app) {
     j["form_error_mm"] = 2 * result.xi;
     j["transform"] = {{"rx", m.rx}, {"ry", m.ry}, {"rz", m.rz}, {"tx", m.t.x()}, {"ty", m.t.y()}, {"tz", m.t.z()}};
     j["resolves"] = result.resolves;
+    j["uncertified"] = result.uncertified;
     j["support"] = result.support;
     written = out->commit(json_text(j));
     if (!written) {
@@ -208,6 +209,11 @@ Runner add_estimate_command(CLI::App& app) {
     table += fmt::format("  form error 2 xi {:.6f} mm; M: R ({:.4f}, {:.4f}, {:.4f}) mrad, T ({:.4f}, "
                          "{:.4f}, {:.4f}) mm; {} re-solves\n", 2 * result.xi, m.rx * 1e3, m.ry * 1e3,
                          m.rz * 1e3, m.t.x(), m.t.y(), m.t.z(), result.resolves);
+    if (result.uncertified > 0) {  // a zone that may not be the minimum is said to be
+      table += fmt::format("  warning: {} of the re-solves could not be certified optimal (within {:g} mm); their "
+                           "zones may be larger than the minimum\n",
+                           result.uncertified, est::ZoneOptions{}.certificate_mm);
+    }
     if (o->json) {
       std::cout << json_text(j);
     } else if (o->output != "-") {

@@ -147,6 +147,7 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
   out.xi = zone.xi();
   out.m = zone.transform();
   out.resolves = zone.resolves();
+  out.uncertified = zone.uncertified();
   out.support = zone.support();
   if (s.command.size() == n) {
     std::vector<double> along(n, 0.0);  // cumulative chord length of the command points

@@ -61,6 +61,7 @@ struct Estimate {
   double xi = 0;                ///< of the whole path: the form error is 2 xi
   RigidTransform m;             ///< the whole path's M
   std::size_t resolves = 0;     ///< minimax solutions run
+  std::size_t uncertified = 0;  ///< of them, those whose optimality could not be certified
   std::vector<std::size_t> support;  ///< samples on the final zone's boundary
 };
 
