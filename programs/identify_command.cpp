@@ -32,9 +32,9 @@ std::string fit_table(const pred::Identification& id) {
   for (const pred::AxisFit& a : id.axes) {
     const bool rotary = kin::is_rotary(a.axis);
     const double unit = rotary ? units::kDegPerRad : 1.0;
-    out += fmt::format("axis {}: residual RMS {:.4g} -> {:.4g} {} ({} iterations)\n",
-                       kin::kAxisLetters[a.axis], a.rms_start * unit, a.rms * unit,
-                       rotary ? "deg" : "mm", a.iterations);
+    out += fmt::format("axis {}: residual RMS {:.4g} -> {:.4g} {} ({} iterations, {})\n",
+                       kin::kAxisLetters[a.axis], a.rms_start * unit, a.rms * unit, rotary ? "deg" : "mm",
+                       a.iterations, a.converged ? "converged" : "NOT converged: " + a.termination);
     for (const pred::FittedValue& v : a.values) {
       const std::string sigma = std::isnan(v.sigma) ? "not determined"
                                                     : fmt::format("+- {:.3g}", v.sigma);
@@ -60,6 +60,8 @@ nlohmann::json fit_json(const pred::Identification& id) {
                         {"rms_start", a.rms_start * unit},
                         {"rms", a.rms * unit},
                         {"iterations", a.iterations},
+                        {"converged", a.converged},
+                        {"termination", a.termination},
                         {"parameters", nlohmann::json::array()}};
     for (const pred::FittedValue& v : a.values) {
       axis["parameters"].push_back({{"key", v.key},

@@ -78,6 +78,8 @@ struct Residual {
 struct Solved {
   double cost = 0;
   int iterations = 0;
+  bool converged = false;
+  std::string termination;  ///< Ceres' message
 };
 
 /// Robust bounded least squares over the first `count` samples, from x (updated in place).
@@ -104,7 +106,8 @@ Solved solve(const AxisProblem& problem, std::size_t count, std::vector<double>&
   so.parameter_tolerance = 1e-10;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &solver_problem, &summary);
-  return {summary.final_cost, static_cast<int>(summary.iterations.size())};
+  return {summary.final_cost, static_cast<int>(summary.iterations.size()),
+          summary.termination_type == ceres::CONVERGENCE, summary.message};
 }
 
 /// Number of samples from `first` over which the command covers `share` of its whole travel.
@@ -167,7 +170,10 @@ AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int
   // good on the first part of the log may drive the axis unstable later: 0.11 -> 34 mm was
   // seen), from the file's values; and never a fit worse than them.
   auto finish = [&](std::vector<double>& x) {
-    fit.iterations = solve(problem, n, x, lo, hi, options.max_iterations, options.robust_scale).iterations;
+    const Solved solved = solve(problem, n, x, lo, hi, options.max_iterations, options.robust_scale);
+    fit.iterations = solved.iterations;
+    fit.converged = solved.converged;
+    fit.termination = solved.termination;
     problem.residuals(problem.with(x.data()), r.data(), n);
     return rms(r, residual_scale(problem.rotary));
   };
@@ -179,6 +185,8 @@ AxisFit fit_axis(const AxisProblem& problem, const IdentifyOptions& options, int
   if (!(fit.rms <= fit.rms_start)) {
     best = x0;
     fit.iterations = 0;
+    fit.converged = false;
+    fit.termination = "not fitted: every fit ended worse than the file's values, which are kept";
     problem.residuals(problem.start, r.data(), n);
     fit.rms = fit.rms_start;
   }
@@ -311,7 +319,9 @@ Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log,
     }
     if (a.keys.empty()) continue;
     problems.push_back(std::move(a));
-    id.axes.push_back({k, {}, 0, 0, 0, {}});
+    AxisFit fit;
+    fit.axis = k;
+    id.axes.push_back(std::move(fit));
   }
   if (problems.empty()) {
     std::string why;

@@ -84,6 +84,7 @@ TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
     for (const AxisFit& a : id->axes) {
       const char axis = kin::kAxisLetters[a.axis];
       EXPECT_LE(a.rms, a.rms_start) << program << " " << axis;  // never a fit worse than the file's values
+      EXPECT_TRUE(a.converged) << program << " " << axis << ": " << a.termination;
       // The residual is the noise: 1 um, or 1e-5 rad.
       EXPECT_NEAR(a.rms, kin::is_rotary(a.axis) ? 1e-5 : 1e-3, kin::is_rotary(a.axis) ? 1e-6 : 1e-4)
           << program << " " << axis;
@@ -109,6 +110,21 @@ TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
         }
       }
     }
+  }
+}
+
+TEST(Identify, AFitCutShortSaysSo) {
+  // Ceres' termination was dropped: a fit stopped by the iteration limit looked like any other.
+  const kin::Machine start = *kin::load_machine("ab-table").machine;
+  const kin::Trace log = test::noisy_log(run(test::excitation(1), truth_machine()), 1);
+  IdentifyOptions options;
+  options.max_iterations = 1;
+  options.starts = 1;
+  auto id = identify(start, log, options);
+  ASSERT_TRUE(id) << id.error();
+  for (const AxisFit& a : id->axes) {
+    EXPECT_FALSE(a.converged) << kin::kAxisLetters[a.axis];
+    EXPECT_FALSE(a.termination.empty()) << kin::kAxisLetters[a.axis];
   }
 }
 

@@ -51,6 +51,10 @@ struct AxisFit {
   double rms_start = 0;    ///< residual RMS with the starting values [mm | rad]
   double rms = 0;          ///< after the fit
   int iterations = 0;      ///< of the best start
+  /// How Ceres ended the final fit: `converged` (a tolerance reached) or not (the iteration
+  /// limit, a failure), with Ceres' own words; "not fitted" where the file's values were kept.
+  bool converged = false;
+  std::string termination;
   DriveParameters fitted;
 };
 
