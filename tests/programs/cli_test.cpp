@@ -249,10 +249,11 @@ TEST_F(Cli, OutputThroughALinkReplacesTheFileItNamesNeverTheLink) {
   EXPECT_EQ(test::slurp(path("real.nc")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/butterfly.nc"));
   // /dev/stdout (a link to /proc/self/fd/1) with standard output on a file: the file gets the
   // program, /dev/stdout stays a link (as root a rename over it replaced it).
+  const bool linked = fs::is_symlink("/dev/stdout");  // as on Linux; a container may differ
   const std::string cmd = fmt::format("cd '{}' && '{}' testpiece butterfly -o /dev/stdout > '{}'", NDCOMP_SOURCE_DIR,
                                       NDCOMP_EXE, path("out.nc"));
   EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
-  EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
+  EXPECT_EQ(fs::is_symlink("/dev/stdout"), linked);
   EXPECT_EQ(test::slurp(path("out.nc")), test::slurp(path("real.nc")));
   // ... and on a pipe.
   const RunResult piped = ndcomp("testpiece butterfly -o /proc/self/fd/1");
