@@ -249,9 +249,9 @@ Runner add_machine_command(CLI::App& app) {
     const auto c = check_machine(o->machine);
     if (!c) return kExitBadInput;
     const kin::Machine& m = c->machine;
-    std::string axes;
-    for (const int a : axes_of(m)) axes += fmt::format(" {}", kAxisLetters[a]);
     if (!show->parsed()) {
+      std::string axes;
+      for (const int a : axes_of(m)) axes += fmt::format(" {}", kAxisLetters[a]);
       int drives = 0;
       for (const auto& d : c->drives) drives += d.has_value();
       std::cout << fmt::format("{}: machine {} is valid: axes{}, {} drive{} modelled, each settles\n", m.file, m.name,

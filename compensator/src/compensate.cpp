@@ -304,6 +304,11 @@ Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpa
 
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                               const est::IdealPath& ideal, const std::function<void(const kin::TraceSample&)>& each) {
+  // Without a feed move there is no path to hold against the ideal one.
+  const bool feeds = std::any_of(tp.moves.begin(), tp.moves.end(), [](const nc::Move& mv) {
+    return mv.kind != nc::MoveKind::kRapid && mv.kind != nc::MoveKind::kDwell;
+  });
+  if (!feeds) return pred::no_feed_moves(program.file);
   est::ToolSamples samples;
   const auto summary = pred::simulate(program, tp, m, [&](const kin::TraceSample& s) {
     if (s.rapid) return;

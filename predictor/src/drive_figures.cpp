@@ -116,9 +116,10 @@ double position_response(const DriveParameters& p, const kin::InterpolatorSettin
 DriveFigures drive_figures(const DriveParameters& p, const kin::InterpolatorSettings& s, bool rotary) {
   DriveFigures f;
   f.following_error_per_1000 = steady_following_error(p, s, rotary, settle_time(p));
-  DriveParameters loop = linear_part(p);
+  const DriveParameters linear = linear_part(p);
+  DriveParameters loop = linear;
   loop.velocity_feedforward = loop.acceleration_feedforward = 0;
-  f.stable = f.following_error_per_1000 && minus_3db_point(linear_part(p), s, rotary, f.bandwidth_hz) &&
+  f.stable = f.following_error_per_1000 && minus_3db_point(linear, s, rotary, f.bandwidth_hz) &&
              minus_3db_point(loop, s, rotary, f.loop_bandwidth_hz);
   if (!f.stable) f.bandwidth_hz = f.loop_bandwidth_hz = f.following_error_per_1000 = std::nullopt;
   if (p.stiffness > 0) {

@@ -5,18 +5,12 @@
 #include <deque>
 
 #include "ndcomp/kinematics/kinematics.hpp"
-#include "ndcomp/predictor/path.hpp"
 #include "ndcomp/report/report.hpp"
 
 namespace ndcomp::report {
 
 Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                       const est::IdealPath& ideal) {
-  // Without a feed move there is no path to hold against the original's.
-  const bool feeds = std::any_of(tp.moves.begin(), tp.moves.end(), [](const nc::Move& mv) {
-    return mv.kind != nc::MoveKind::kRapid && mv.kind != nc::MoveKind::kDwell;
-  });
-  if (!feeds) return pred::no_feed_moves(program.file);
   Run r;
   auto measured = comp::measure(program, tp, m, ideal, [&](const kin::TraceSample& s) {
     r.t.push_back(s.t);

@@ -7,7 +7,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -38,16 +37,9 @@ class Cli : public ::testing::Test {
 
   RunResult ndcomp(const std::string& args) {
     const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = fmt::format("cd '{}' && '{}' {} 2>'{}'", NDCOMP_SOURCE_DIR, NDCOMP_EXE,
-                                        args, err.string());
-    RunResult r;
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    char buf[4096];
-    std::size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-    const int status = ::pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.err = test::slurp(err);
+    const test::ShellRun run = test::run_shell(
+        fmt::format("cd '{}' && '{}' {} 2>'{}'", NDCOMP_SOURCE_DIR, NDCOMP_EXE, args, err.string()));
+    RunResult r{run.code, run.out, test::slurp(err)};
     fs::remove(err);
     return r;
   }

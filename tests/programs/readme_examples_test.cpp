@@ -11,11 +11,9 @@
 // command writes are there for the next, as for a reader who follows the README.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -89,26 +87,14 @@ bool matches(const std::vector<std::string>& shown, std::size_t s, const std::ve
   return a < actual.size() && shown[s] == actual[a] && matches(shown, s + 1, actual, a + 1);
 }
 
-struct Ran {
-  int code = -1;
-  std::string output;
-};
-
-Ran run_in(const fs::path& dir, const std::string& command) {
+test::ShellRun run_in(const fs::path& dir, const std::string& command) {
   const fs::path script = dir.string() + ".sh";
   {
     std::ofstream out(script);
     out << fmt::format("cd '{}'\nexport PATH='{}':\"$PATH\" NDCOMP_PREBUILT=1\nexec 2>&1\n{}\n", dir.string(),
                        (dir / "bin").string(), command);
   }
-  const std::string shell = fmt::format("/bin/bash '{}'", script.string());
-  Ran r;
-  FILE* pipe = ::popen(shell.c_str(), "r");
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const test::ShellRun r = test::run_shell(fmt::format("/bin/bash '{}'", script.string()));
   fs::remove(script);
   return r;
 }
@@ -136,15 +122,15 @@ TEST(Readme, EveryShownCommandPrintsWhatTheReadmeShows) {
 
   for (const ShownCommand& c : commands) {
     SCOPED_TRACE(fmt::format("README.md:{}: $ {}", c.line, c.command));
-    const Ran r = run_in(dir, c.command);
+    const test::ShellRun r = run_in(dir, c.command);
     bool shows_error = false;
     for (const std::string& l : c.output) shows_error = shows_error || l.find(": error: ") != std::string::npos;
-    EXPECT_EQ(r.code, shows_error ? 1 : 0) << r.output;
-    std::vector<std::string> actual = lines_of(r.output);
+    EXPECT_EQ(r.code, shows_error ? 1 : 0) << r.out;
+    std::vector<std::string> actual = lines_of(r.out);
     while (!actual.empty() && actual.back().empty()) actual.pop_back();  // a block cannot end blank
     std::string shown;
     for (const std::string& l : c.output) shown += l + "\n";
-    EXPECT_TRUE(matches(c.output, 0, actual, 0)) << "README shows:\n" << shown << "the build prints:\n" << r.output;
+    EXPECT_TRUE(matches(c.output, 0, actual, 0)) << "README shows:\n" << shown << "the build prints:\n" << r.out;
   }
   fs::remove_all(dir);
 }

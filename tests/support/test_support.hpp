@@ -1,6 +1,9 @@
 #pragma once
 // Helpers shared by the test executables: data locations and whole-file reading.
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +14,22 @@
 #include "ndcomp/parser/resolve.hpp"
 
 namespace ndcomp::test {
+
+/// A shell command's exit code (-1: it did not exit) and its standard output.
+struct ShellRun {
+  int code = -1;
+  std::string out;
+};
+inline ShellRun run_shell(const std::string& command) {
+  ShellRun r;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
 
 inline std::string slurp(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

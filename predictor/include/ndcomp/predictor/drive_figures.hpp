@@ -6,7 +6,6 @@
 #include <optional>
 
 #include "ndcomp/core/expected.hpp"
-
 #include "ndcomp/kinematics/machine.hpp"
 #include "ndcomp/predictor/servo.hpp"
 
@@ -18,8 +17,9 @@ struct DriveFigures {
   /// without bound. The bandwidths and the following error are then nullopt.
   bool stable = true;
   /// -3 dB bandwidth of the drive (load position over command, its feed-forward included) for a
-  /// small sine, with friction, backlash and the torque limit set aside [Hz]; nullopt when the response stays
-  /// above -3 dB up to a quarter of the interpolation rate (what the command can carry).
+  /// small sine, with friction, backlash and the torque limit set aside [Hz]; nullopt when the
+  /// response stays above -3 dB up to a quarter of the interpolation rate (what the command
+  /// can carry).
   std::optional<double> bandwidth_hz;
   /// The same with the feed-forward off: the position loop's own bandwidth (Kp / 2 pi where the
   /// velocity loop is fast) [Hz].
