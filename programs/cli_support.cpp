@@ -8,6 +8,7 @@
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/core/progress.hpp"
 #include "ndcomp/core/units.hpp"
+#include "ndcomp/parser/tool_table.hpp"
 
 namespace ndcomp::cli {
 
@@ -21,13 +22,20 @@ void ReadOptions::add_to(CLI::App& app) {
                  "radius); default 0.0283 mm in G21 and 0.00283 in in G20, as LinuxCNC")
       ->check(CLI::PositiveNumber);
   app.add_option("--max-errors", max_errors, "Stop after this many errors")->check(CLI::PositiveNumber);
+  app.add_option("--subroutine-path", subroutine_path,
+                 "Folders (':' between them) where `o<name> call` finds name.ngc when the program does not "
+                 "define it, in order, then the program's own folder (LinuxCNC's SUBROUTINE_PATH)");
+  app.add_option("--tool-table", tool_table,
+                 "LinuxCNC tool table (T1 P1 Z25.4 ...; lengths in mm): the offsets G43 H applies to G53, G28 and "
+                 "G30 moves")
+      ->check(CLI::ExistingFile);
   app.add_option("--max-moves", max_moves,
                  "Refuse a program that expands to more moves than this (subprogram repeats, canned-cycle pecks)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
 }
 
-nc::ResolveOptions ReadOptions::resolve_options() const {
+Expected<nc::ResolveOptions> ReadOptions::resolve_options() const {
   nc::ResolveOptions o;
   o.integer_unit = integer_units ? 0.001 : 1.0;
   o.block_delete = !no_block_delete;
@@ -38,6 +46,20 @@ nc::ResolveOptions ReadOptions::resolve_options() const {
   o.max_errors = max_errors;
   o.max_moves = max_moves;
   o.kinematic_codes = kinematic_codes;
+  for (std::size_t from = 0; !subroutine_path.empty();) {
+    const std::size_t colon = subroutine_path.find(':', from);
+    const std::string dir = subroutine_path.substr(from, colon == std::string::npos ? colon : colon - from);
+    if (!dir.empty()) o.subroutine_path.push_back(dir);
+    if (colon == std::string::npos) break;
+    from = colon + 1;
+  }
+  if (!tool_table.empty()) {
+    const auto text = read_file(tool_table);
+    if (!text) return Error{text.error()};
+    auto tools = nc::read_tool_table(tool_table, *text);
+    if (!tools) return Error{tools.error()};
+    o.tool_table = std::move(*tools);
+  }
   return o;
 }
 
@@ -104,7 +126,12 @@ std::optional<LoadedProgram> load_program(const std::string& path,
   nc::ResolveResult resolved;
   {
     Progress bar("resolving " + name, quiet);
-    nc::ResolveOptions ro = options.resolve_options();
+    auto options_or = options.resolve_options();
+    if (!options_or) {
+      report(options_or.error());
+      return std::nullopt;
+    }
+    nc::ResolveOptions ro = std::move(*options_or);
     ro.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total, "blocks"); };
     resolved = nc::resolve(parsed.program, ro);
   }

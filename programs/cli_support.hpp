@@ -31,6 +31,8 @@ struct ReadOptions {
   std::optional<double> arc_tolerance_mm;  ///< replaces the G21 and G20 defaults
   std::size_t max_errors = 20;
   std::size_t max_moves = nc::ResolveOptions{}.max_moves;
+  std::string subroutine_path;  ///< folders separated by ':'
+  std::string tool_table;       ///< LinuxCNC tool table file, lengths in mm
 
   /// The machine's own kinematic M codes (its `[dialect]` table), after LinuxCNC's.
   std::vector<nc::KinematicCode> kinematic_codes = nc::kLinuxCncKinematicCodes;
@@ -38,7 +40,8 @@ struct ReadOptions {
   void add_to(CLI::App& app);
   /// Reads programs in the dialect of machine m from now on.
   void use_dialect(const kin::Machine& m);
-  [[nodiscard]] nc::ResolveOptions resolve_options() const;
+  /// The resolver's options, the tool table read (an error names the file and line).
+  [[nodiscard]] Expected<nc::ResolveOptions> resolve_options() const;
 };
 
 struct LoadedProgram {

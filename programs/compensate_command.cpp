@@ -1,6 +1,8 @@
 // `ndcomp compensate`: correct a program offline against its predicted ND contouring error.
 #include <fmt/format.h>
 
+#include <filesystem>
+
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -101,7 +103,10 @@ Runner add_compensate_command(CLI::App& app) {
                              o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)});
     // The corrected program must read back cleanly; anything else is a defect of ours.
     const nc::ParseResult again = nc::parse(o->output + " (corrected, not written)", text);
-    const nc::ResolveResult resolved = nc::resolve(again.program, o->read.resolve_options());
+    // Read back as the original was: its tool table, its subroutine files beside it.
+    nc::ResolveOptions read_back = o->read.resolve_options().value();
+    read_back.subroutine_path.push_back(std::filesystem::path(o->program).parent_path().string());
+    const nc::ResolveResult resolved = nc::resolve(again.program, read_back);
     if (!again.ok() || !resolved.ok()) {
       const auto& why = again.ok() ? resolved.diagnostics : again.diagnostics;
       std::cerr << "ndcomp: internal error: the corrected program does not read back cleanly: "

@@ -13,30 +13,31 @@ std::string Diagnostic::format() const {
   return fmt::format("{}:{}:{}: {}: {}", file, location.line, location.column, kind, message);
 }
 
-bool Diagnostics::seen(SourceLocation at, const std::string& message) const {
+bool Diagnostics::seen(const std::string& file, SourceLocation at, const std::string& message) const {
   for (const Diagnostic& d : items_) {
-    if (d.location.line == at.line && d.location.column == at.column && d.message == message) {
+    if (d.location.line == at.line && d.location.column == at.column && d.message == message &&
+        d.file == file) {
       return true;
     }
   }
   return false;
 }
 
-void Diagnostics::error(SourceLocation at, std::string message) {
-  if (saturated() || seen(at, message)) return;
+void Diagnostics::error(const std::string& file, SourceLocation at, std::string message) {
+  if (saturated() || seen(file, at, message)) return;
   ++errors_;
-  items_.push_back({Severity::kError, file_, at, std::move(message)});
+  items_.push_back({Severity::kError, file, at, std::move(message)});
   if (saturated()) {
     items_.push_back({Severity::kError,
-                      file_,
+                      file,
                       at,
                       fmt::format("too many errors ({}), stopping", max_errors_)});
   }
 }
 
-void Diagnostics::warning(SourceLocation at, std::string message) {
-  if (saturated() || seen(at, message)) return;
-  items_.push_back({Severity::kWarning, file_, at, std::move(message)});
+void Diagnostics::warning(const std::string& file, SourceLocation at, std::string message) {
+  if (saturated() || seen(file, at, message)) return;
+  items_.push_back({Severity::kWarning, file, at, std::move(message)});
 }
 
 }  // namespace ndcomp

@@ -7,6 +7,8 @@
 #include <charconv>
 #include <cstring>
 #include <limits>
+#include <optional>
+#include <cmath>
 
 #include "ndcomp/core/memory.hpp"
 #include "ndcomp/core/text.hpp"
@@ -49,11 +51,12 @@ struct NamedFunction {
   std::string_view name;
   Function function;
 };
-constexpr std::array<NamedFunction, 13> kFunctions{{{"ABS", Function::kAbs},
+constexpr std::array<NamedFunction, 14> kFunctions{{{"ABS", Function::kAbs},
                                                     {"ACOS", Function::kAcos},
                                                     {"ASIN", Function::kAsin},
                                                     {"ATAN", Function::kAtan},
                                                     {"COS", Function::kCos},
+                                                    {"EXISTS", Function::kExists},
                                                     {"EXP", Function::kExp},
                                                     {"FIX", Function::kFix},
                                                     {"FUP", Function::kFup},
@@ -63,10 +66,33 @@ constexpr std::array<NamedFunction, 13> kFunctions{{{"ABS", Function::kAbs},
                                                     {"SQRT", Function::kSqrt},
                                                     {"TAN", Function::kTan}}};
 
-// Control-flow keywords of Fanuc macro B and LinuxCNC o-words: recognised to refuse clearly.
-constexpr std::array<std::string_view, 17> kControlKeywords{
+// Control-flow keywords of Fanuc macro B (and o-word keywords without their o-word):
+// recognised to refuse clearly.
+constexpr std::array<std::string_view, 18> kControlKeywords{
     "IF", "GOTO", "WHILE", "DO", "END", "THEN", "SUB", "ENDSUB", "CALL", "RETURN", "ELSE",
-    "ELSEIF", "ENDIF", "ENDWHILE", "REPEAT", "ENDREPEAT", "BREAK"};
+    "ELSEIF", "ENDIF", "ENDWHILE", "REPEAT", "ENDREPEAT", "BREAK", "CONTINUE"};
+
+struct ControlKeyword {
+  std::string_view name;
+  ControlKind kind;
+  std::uint32_t least_args, most_args;  // `[ ]` arguments it takes
+};
+// LinuxCNC's o-word keywords; a call passes at most 30 arguments (#1..#30).
+constexpr std::array<ControlKeyword, 15> kControlWords{{{"SUB", ControlKind::kSub, 0, 0},
+                                                        {"ENDSUB", ControlKind::kEndSub, 0, 1},
+                                                        {"CALL", ControlKind::kCall, 0, 30},
+                                                        {"RETURN", ControlKind::kReturn, 0, 1},
+                                                        {"IF", ControlKind::kIf, 1, 1},
+                                                        {"ELSEIF", ControlKind::kElseIf, 1, 1},
+                                                        {"ELSE", ControlKind::kElse, 0, 0},
+                                                        {"ENDIF", ControlKind::kEndIf, 0, 0},
+                                                        {"WHILE", ControlKind::kWhile, 1, 1},
+                                                        {"ENDWHILE", ControlKind::kEndWhile, 0, 0},
+                                                        {"DO", ControlKind::kDo, 0, 0},
+                                                        {"REPEAT", ControlKind::kRepeat, 1, 1},
+                                                        {"ENDREPEAT", ControlKind::kEndRepeat, 0, 0},
+                                                        {"BREAK", ControlKind::kBreak, 0, 0},
+                                                        {"CONTINUE", ControlKind::kContinue, 0, 0}}};
 
 /// Thrown inside one line to abandon it; caught per line. Never escapes parse().
 struct LineError {
@@ -89,6 +115,7 @@ class Parser {
     bool tape = false;       // the program began with a bare '%'
     bool trailer = false;    // past the closing '%'
     bool seen_content = false;
+    bool after_end = false;  // past an M2/M30 that ends the program
     std::uint32_t line = 0;
     std::size_t pos = src_.starts_with(kUtf8Bom) ? kUtf8Bom.size() : 0;  // an editor's mark, kept
     // Lines end in LF or CR LF; a file without any LF ends them in CR (classic Mac OS).
@@ -107,8 +134,14 @@ class Parser {
       block.first_word = static_cast<std::uint32_t>(p_.words.size());
       if (trailer) {
         block.flags = kTrailer;
+      } else if (after_end && !starts_program(block)) {
+        block.flags = kAfterEnd;
       } else {
         parse_block(block);
+        // A program label, or a subroutine definition (called before it is reached), is read.
+        const bool starts = (block.flags & kProgramLabel) ||
+                            ((block.flags & kControl) && p_.controls.back().kind == ControlKind::kSub);
+        after_end = !starts && (after_end || ends_program(block));
         if (block.flags & kPercentLine) {
           const bool bare = !(block.flags & kProgramLabel);
           if (bare && !seen_content) tape = true;
@@ -134,12 +167,57 @@ class Parser {
     reserve_huge(p_.words, lines * 6);
   }
 
+  // A line that may start a program: `%...` or `O` and a number.
+  bool starts_program(const Block& block) const {
+    std::uint32_t q = block.offset;
+    const std::uint32_t end = block.offset + block.length;
+    while (q < end && is_space(src_[q])) ++q;
+    if (q < end && src_[q] == '%') return true;
+    if (q >= end || upper(src_[q]) != 'O') return false;
+    for (++q; q < end && is_space(src_[q]); ++q) {}
+    return q < end && is_digit(src_[q]);
+  }
+
+  // M2 or M30 outside every o-word structure: nothing after it runs.
+  bool ends_program(const Block& block) const {
+    if ((block.flags & kBlockDelete) || !open_controls_.empty()) return false;
+    for (const Word* w = p_.begin_words(block); w != p_.end_words(block); ++w) {
+      if (w->letter == 'M' && w->is_literal() && (w->value == 2 || w->value == 30)) return true;
+    }
+    return false;
+  }
+
+  // The o-word structures open after `c` (the linker checks that they nest; here it only
+  // matters whether one is open).
+  void track_nesting(const Control& c) {
+    switch (c.kind) {
+      case ControlKind::kSub: case ControlKind::kIf: case ControlKind::kDo: case ControlKind::kRepeat:
+        open_controls_.push_back(c);
+        return;
+      case ControlKind::kWhile:
+        if (!open_controls_.empty() && open_controls_.back().kind == ControlKind::kDo &&
+            open_controls_.back().label == c.label) {
+          open_controls_.pop_back();
+        } else {
+          open_controls_.push_back(c);
+        }
+        return;
+      case ControlKind::kEndSub: case ControlKind::kEndIf: case ControlKind::kEndWhile:
+      case ControlKind::kEndRepeat:
+        if (!open_controls_.empty()) open_controls_.pop_back();
+        return;
+      default: return;
+    }
+  }
+
   void parse_block(Block& block) {
     pos_ = block.offset;
     end_ = block.offset + block.length;
     const auto words_before = p_.words.size();
     const auto exprs_before = p_.exprs.size();
     const auto assigns_before = p_.assignments.size();
+    const auto controls_before = p_.controls.size();
+    const auto control_args_before = p_.control_args.size();
     try {
       parse_items(block);
       const std::size_t count = p_.words.size() - block.first_word;
@@ -152,6 +230,9 @@ class Parser {
       p_.words.resize(words_before);
       p_.exprs.resize(exprs_before);
       p_.assignments.resize(assigns_before);
+      p_.controls.resize(controls_before);
+      p_.control_args.resize(control_args_before);
+      block.flags &= static_cast<std::uint8_t>(~kControl);
       block.word_count = 0;
     }
   }
@@ -241,16 +322,13 @@ class Parser {
     w.offset = at;
     if (letter == 'O') {
       skip_space();
-      if (pos_ < end_ && src_[pos_] == '<') {
-        throw LineError{at, "named o-words (LinuxCNC o<name>) are not supported"};
-      }
-      w.value = parse_plain_number();
+      const bool named = pos_ < end_ && (src_[pos_] == '<' || src_[pos_] == '[' || src_[pos_] == '#');
+      if (!named) w.value = parse_plain_number();
       skip_space();
-      if (pos_ < end_ && is_alpha(src_[pos_])) {
-        const std::string kw = peek_letters();
-        throw LineError{at, fmt::format("o-word control flow (O... {}) is not supported; "
-                                        "use O/% programs with M98/M99",
-                                        kw)};
+      if (named || (pos_ < end_ && is_alpha(src_[pos_]))) {
+        if (!first) throw LineError{at, "an o-word must start its block"};
+        parse_control(block, at, named ? std::optional<double>{} : w.value);
+        return;
       }
       if (!first) throw LineError{at, "an O program number must start its block"};
       block.flags |= kProgramLabel;
@@ -263,6 +341,95 @@ class Parser {
     }
     w.length = static_cast<std::uint16_t>(length);
     p_.words.push_back(w);
+  }
+
+  // `o<label> keyword [arg] ...` after the `o` at `at`; `number` is the label's number, or
+  // empty where the label is `<name>` or `[expr]` (pos_ is then at it).
+  void parse_control(Block& block, std::uint32_t at, std::optional<double> number) {
+    Control c;
+    c.block = static_cast<std::uint32_t>(p_.blocks.size());  // the block is pushed after parsing
+    c.offset = at;
+    if (number) {
+      if (*number != std::floor(*number) || *number > 99999999) {
+        throw LineError{at, fmt::format("o-word number {} is not a whole number from 0 to 99999999", *number)};
+      }
+      c.label = label_index(fmt::format("{}", static_cast<long long>(*number)));
+    } else if (src_[pos_] == '<') {
+      c.label = label_index(read_name(at, "o-word"));
+    } else {
+      c.label_expr = parse_primary(0);  // `o[expr]` or `o#<name>`
+    }
+    skip_space();
+    c.keyword = pos_;
+    // LinuxCNC reads a line without its spaces: `else if` is `elseif`.
+    std::string kw;
+    for (; pos_ < end_ && (is_alpha(src_[pos_]) || is_space(src_[pos_])); ++pos_) {
+      if (is_alpha(src_[pos_])) kw += upper(src_[pos_]);
+    }
+    const ControlKeyword* k = nullptr;
+    for (const auto& candidate : kControlWords) k = candidate.name == kw ? &candidate : k;
+    if (!k) {
+      throw LineError{c.keyword, kw.empty() ? "an o-word needs a keyword (sub, call, if, while, ...)"
+                                            : fmt::format("unknown o-word keyword '{}'", kw)};
+    }
+    c.kind = k->kind;
+    if (c.label == kNone && c.kind != ControlKind::kCall) {
+      throw LineError{at, "a computed o-word number (o[...]) is allowed only on call"};
+    }
+    c.first_arg = static_cast<std::uint32_t>(p_.control_args.size());
+    while (true) {
+      skip_space();
+      if (pos_ >= end_) break;
+      if (src_[pos_] == '(') {
+        skip_paren_comment();
+        block.flags |= kHasComment;
+        continue;
+      }
+      if (src_[pos_] == ';') {
+        check_comment_bytes(pos_, end_);
+        block.flags |= kHasComment;
+        pos_ = end_;
+        break;
+      }
+      if (src_[pos_] != '[') {
+        throw LineError{pos_, fmt::format("unexpected {} after o-word {}; its arguments are "
+                                          "expressions in [ ]", describe_byte(src_[pos_]), kw)};
+      }
+      if (c.arg_count == k->most_args) {
+        throw LineError{pos_, fmt::format("o-word {} takes at most {} argument{}", kw, k->most_args,
+                                          k->most_args == 1 ? "" : "s")};
+      }
+      p_.control_args.push_back(parse_primary(0));
+      ++c.arg_count;
+    }
+    if (c.arg_count < k->least_args) {
+      throw LineError{c.keyword, fmt::format("o-word {} needs its condition or count in [ ]", kw)};
+    }
+    block.flags |= kControl;
+    p_.controls.push_back(c);
+    track_nesting(c);
+  }
+
+  std::uint32_t label_index(const std::string& label) {
+    const auto it = std::find(p_.labels.begin(), p_.labels.end(), label);
+    if (it != p_.labels.end()) return static_cast<std::uint32_t>(it - p_.labels.begin());
+    p_.labels.push_back(label);
+    return static_cast<std::uint32_t>(p_.labels.size() - 1);
+  }
+
+  // `<name>` at pos_: lower case, spaces and tabs removed, as LinuxCNC reads names.
+  std::string read_name(std::uint32_t at, const char* what) {
+    const auto close = src_.find('>', pos_);
+    if (close == std::string_view::npos || close >= end_) {
+      throw LineError{at, fmt::format("{} name without closing '>'", what)};
+    }
+    std::string name;
+    for (auto q = pos_ + 1; q < close; ++q) {
+      if (!is_space(src_[q])) name += static_cast<char>(std::tolower(static_cast<unsigned char>(src_[q])));
+    }
+    if (name.empty()) throw LineError{at, fmt::format("{} name '<>' is empty", what)};
+    pos_ = static_cast<std::uint32_t>(close + 1);
+    return name;
   }
 
   [[noreturn]] void refuse_keyword(std::uint32_t at) {
@@ -400,15 +567,7 @@ class Parser {
     if (pos_ >= end_) throw LineError{at, "'#' without a parameter number"};
     const char c = src_[pos_];
     if (c == '<') {
-      const auto close = src_.find('>', pos_);
-      if (close == std::string_view::npos || close >= end_) {
-        throw LineError{at, "named parameter without closing '>'"};
-      }
-      std::string name;
-      for (auto q = pos_ + 1; q < close; ++q) {
-        if (!is_space(src_[q])) name += static_cast<char>(std::tolower(static_cast<unsigned char>(src_[q])));
-      }
-      pos_ = static_cast<std::uint32_t>(close + 1);
+      const std::string name = read_name(at, "named parameter");
       std::uint32_t index = 0;
       while (index < p_.names.size() && p_.names[index] != name) ++index;
       if (index == p_.names.size()) p_.names.push_back(name);
@@ -419,8 +578,8 @@ class Parser {
     std::uint32_t number;
     if (is_digit(c) || c == '.') {
       number = add_number(at, parse_plain_number());
-    } else if (c == '[' || c == '#') {
-      number = parse_primary(depth + 1);
+    } else if (c == '[' || c == '#' || (is_alpha(c) && is_function(peek_letters()))) {
+      number = parse_primary(depth + 1);  // #[expr], ##n, #ATAN[..]/[..]
     } else {
       throw LineError{at, fmt::format("'#' followed by {}, not a parameter number", describe_byte(c))};
     }
@@ -468,6 +627,10 @@ class Parser {
     const std::uint32_t open = pos_++;
     const std::uint32_t arg = parse_binary(0, depth + 1);
     expect_close(open);
+    if (f->function == Function::kExists && p_.exprs[arg].op != ExprOp::kNamed &&
+        p_.exprs[arg].op != ExprOp::kParameter) {
+      throw LineError{open, "EXISTS takes a parameter: EXISTS[#<name>] or EXISTS[#n]"};
+    }
     if (f->function == Function::kAtan) {
       // ATAN[y]/[x] is the two-argument arctangent.
       std::uint32_t q = pos_;
@@ -599,6 +762,7 @@ class Parser {
   std::uint32_t pos_ = 0;
   std::uint32_t end_ = 0;
   bool last_point_ = false;  // the last number parsed had a decimal point
+  std::vector<Control> open_controls_;
 };
 
 }  // namespace

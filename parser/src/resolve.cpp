@@ -5,10 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <memory>
 #include <optional>
 #include <unordered_map>
 #include <utility>
 
+#include "control_flow.hpp"
+#include "ndcomp/core/files.hpp"
 #include "ndcomp/core/memory.hpp"
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/parser/geometry.hpp"
@@ -57,12 +61,12 @@ GInfo classify_g(int code10) {
     case 170: case 180: case 190: return {Group::kPlane};
     case 200: case 210: return {Group::kUnits};
     case 400: return {Group::kCutterComp};
-    case 410: case 420: return {{}, "cutter radius compensation G41/G42 is not supported; "
-                                    "program the tool centre path"};
+    case 410: case 411: case 420: case 421:
+      return {{}, "cutter radius compensation G41/G42 is not supported; program the tool centre path"};
     case 430: case 434: case 490: return {Group::kToolLength};
     case 440: return {{}, "negative tool length offset G44 is not supported; use G43"};
     case 540: case 550: case 560: case 570: case 580: case 590: case 541: return {Group::kWorkOffset};
-    case 610: case 640: return {Group::kPathControl};
+    case 610: case 611: case 640: return {Group::kPathControl};
     case 690: return {Group::kRotation};
     case 682: case 683: case 684: return {{}, "tilted working plane G68.2/G68.3/G68.4 is not "
                                               "supported; program in the work frame"};
@@ -162,17 +166,58 @@ constexpr double kLargestRadiusMm = 1e6;
 /// The program's expansion reached ResolveOptions::max_moves: resolving stops.
 struct TooManyMoves {};
 
+/// #1-#30: the arguments of an o-word call, local to it.
+constexpr int kLocalParameters = 30;
+/// LinuxCNC's numbered parameters are #1..#5602 (EXISTS answers by it).
+constexpr double kLinuxCncParameters = 5602;
+
+/// A named parameter: local to its call level (no leading '_'), global, or one of LinuxCNC's
+/// read-only predefined ones, which read the interpreter's state.
+enum class Predefined : std::uint8_t {
+  kLocal, kGlobal,
+  kX, kY, kZ, kA, kB, kC,                      // position in the work frame, program units
+  kAbsX, kAbsY, kAbsZ, kAbsA, kAbsB, kAbsC,    // position in machine coordinates
+  kLine, kCallLevel, kTask, kCoordSystem, kMotionMode, kPlane, kFeed,
+  kMetric, kImperial, kAbsolute, kIncremental, kInverseTime, kUnitsPerMinute, kUnitsPerRev,
+  kIjkAbsolute, kCurrentTool, kSelectedTool, kToolOffset, kRetractRPlane, kRetractOldZ,
+};
+
+Predefined predefined_kind(const std::string& name) {
+  static const std::unordered_map<std::string, Predefined> kNames{
+      {"_x", Predefined::kX}, {"_y", Predefined::kY}, {"_z", Predefined::kZ},
+      {"_a", Predefined::kA}, {"_b", Predefined::kB}, {"_c", Predefined::kC},
+      {"_abs_x", Predefined::kAbsX}, {"_abs_y", Predefined::kAbsY}, {"_abs_z", Predefined::kAbsZ},
+      {"_abs_a", Predefined::kAbsA}, {"_abs_b", Predefined::kAbsB}, {"_abs_c", Predefined::kAbsC},
+      {"_line", Predefined::kLine}, {"_call_level", Predefined::kCallLevel},
+      {"_task", Predefined::kTask},  // 0: not run by LinuxCNC's task (a preview, as rs274)
+      {"_coord_system", Predefined::kCoordSystem}, {"_motion_mode", Predefined::kMotionMode},
+      {"_plane", Predefined::kPlane}, {"_feed", Predefined::kFeed},
+      {"_metric", Predefined::kMetric}, {"_imperial", Predefined::kImperial},
+      {"_absolute", Predefined::kAbsolute}, {"_incremental", Predefined::kIncremental},
+      {"_inverse_time", Predefined::kInverseTime},
+      {"_units_per_minute", Predefined::kUnitsPerMinute},
+      {"_units_per_rev", Predefined::kUnitsPerRev},
+      {"_ijk_absolute_mode", Predefined::kIjkAbsolute},
+      {"_current_tool", Predefined::kCurrentTool}, {"_selected_tool", Predefined::kSelectedTool},
+      {"_tool_offset", Predefined::kToolOffset}, {"_retract_r_plane", Predefined::kRetractRPlane},
+      {"_retract_old_z", Predefined::kRetractOldZ}};
+  if (const auto it = kNames.find(name); it != kNames.end()) return it->second;
+  return name.starts_with('_') ? Predefined::kGlobal : Predefined::kLocal;
+}
+
 class Resolver {
  public:
-  Resolver(const Program& p, const ResolveOptions& o)
-      : p_(p), o_(o), d_(p.file, o.max_errors), named_(p.names.size()),
-        named_set_(p.names.size(), false) {
+  Resolver(const Program& p, const ResolveOptions& o) : o_(o), d_(p.file, o.max_errors) {
     work_offsets_.resize(7);
+    add_source(p, nullptr);
+    p_ = &p;
+    set_named("_value", 0);  // read before any call: 0, as LinuxCNC
+    set_named("_value_returned", 0);
   }
 
   ResolveResult run() {
     index_programs();
-    reserve_huge(tp_.moves, p_.blocks.size());
+    reserve_huge(tp_.moves, p_->blocks.size());
     if (!d_.has_errors()) execute();  // a broken program structure is not run
     ResolveResult r;
     r.toolpath = std::move(tp_);
@@ -181,23 +226,69 @@ class Resolver {
   }
 
  private:
-  struct CallFrame {
-    std::uint32_t return_block;
-    std::uint32_t start_block;
-    std::int64_t remaining;
-    int program;
+  /// A file whose blocks run: the program (source 0) or a subroutine file it calls.
+  struct Source {
+    std::unique_ptr<Program> owned;  // subroutine files; the program is the caller's
+    const Program* program = nullptr;
+    detail::ControlLinks links;
+    std::vector<std::uint32_t> name_ids;  // Program::names index -> named parameter id
   };
+
+  /// A running repeat loop: its `repeat` control and the passes left.
+  struct RepeatCount {
+    std::uint32_t control;
+    std::int64_t left;
+  };
+
+  /// A call in progress: M98 (Fanuc; parameters global) or an o-word call (LinuxCNC; #1-#30,
+  /// named parameters without '_' and running repeats local to it).
+  struct CallFrame {
+    bool oword = false;
+    std::uint32_t source = 0;        // the caller's
+    std::uint32_t return_block = 0;  // in the caller's source
+    // M98
+    std::uint32_t start_block = 0;
+    std::int64_t remaining = 0;
+    int program = 0;
+    // o-word call
+    std::uint32_t sub_source = 0, sub_control = 0;
+    std::array<double, kLocalParameters> saved_locals{};
+    std::vector<std::pair<std::uint32_t, double>> saved_named;
+    std::vector<RepeatCount> saved_repeats;
+  };
+
+  void error(SourceLocation at, std::string message) { d_.error(p_->file, at, std::move(message)); }
+  void warning(SourceLocation at, std::string message) { d_.warning(p_->file, at, std::move(message)); }
+
+  void add_source(const Program& program, std::unique_ptr<Program> owned) {
+    Source s;
+    s.program = &program;
+    s.links = detail::link_controls(program, d_);
+    for (const std::string& name : program.names) s.name_ids.push_back(named_id(name));
+    s.owned = std::move(owned);
+    sources_.push_back(std::move(s));
+  }
+
+  std::uint32_t named_id(const std::string& name) {
+    const auto [it, added] = named_ids_.try_emplace(name, static_cast<std::uint32_t>(named_.size()));
+    if (added) {
+      named_.push_back(0);
+      named_set_.push_back(false);
+      named_kind_.push_back(predefined_kind(name));
+    }
+    return it->second;
+  }
 
   // ---- program structure -------------------------------------------------------------
   void index_programs() {
     bool content = false;
-    for (std::uint32_t i = 0; i < p_.blocks.size(); ++i) {
-      const Block& b = p_.blocks[i];
+    for (std::uint32_t i = 0; i < p_->blocks.size(); ++i) {
+      const Block& b = p_->blocks[i];
       if (b.flags & kTrailer) break;
       if (b.flags & kProgramLabel) {
-        const Word& w = *p_.begin_words(b);
+        const Word& w = *p_->begin_words(b);
         if (!(w.value >= 0 && w.value <= kMaxProgramNumber) || w.value != std::floor(w.value)) {
-          d_.error(p_.location(b, w.offset), fmt::format("program number {} is not a whole number "
+          error(p_->location(b, w.offset), fmt::format("program number {} is not a whole number "
                                                          "from 0 to {}", w.value, kMaxProgramNumber));
           continue;
         }
@@ -205,14 +296,14 @@ class Resolver {
         if (!content && !main_label_) {
           main_label_ = i;
         } else if (auto it = labels_.find(number); it != labels_.end()) {
-          d_.error(p_.location(b, w.offset),
-                   fmt::format("program {} defined twice (first at line {})", number,
-                               p_.blocks[it->second].line));
+          warning(p_->location(b, w.offset),
+                  fmt::format("program {} defined again (first at line {}): M98 P{} runs the first, as LinuxCNC",
+                              number, p_->blocks[it->second].line, number));
         } else {
           labels_.emplace(number, i);
         }
         if (b.word_count > 1) {
-          d_.error(p_.location(b, p_.begin_words(b)[1].offset),
+          error(p_->location(b, p_->begin_words(b)[1].offset),
                    "a program number line holds only the number and comments");
         }
         content = true;
@@ -223,117 +314,361 @@ class Resolver {
   }
 
   void execute() {
-    std::uint32_t pc = 0;
-    std::vector<CallFrame> stack;
-    const auto n = static_cast<std::uint32_t>(p_.blocks.size());
     while (!d_.saturated()) {
-      if (pc >= n || (p_.blocks[pc].flags & kTrailer)) {
-        if (!stack.empty()) {
-          d_.error({pc < n ? p_.blocks[pc].line : p_.blocks.back().line, 0},
-                   fmt::format("subprogram {} ends without M99", stack.back().program));
+      const auto n = static_cast<std::uint32_t>(p_->blocks.size());
+      if (pc_ >= n || (p_->blocks[pc_].flags & kTrailer)) {
+        if (!stack_.empty()) {
+          const CallFrame& f = stack_.back();
+          error({pc_ < n ? p_->blocks[pc_].line : p_->blocks.back().line, 0},
+                f.oword ? fmt::format("{} ends without its endsub", control_name(f.sub_source, f.sub_control))
+                        : fmt::format("subprogram {} ends without M99", f.program));
         }
         return;  // a tape or file end without M30 is accepted, as LinuxCNC does with '%'
       }
-      const Block& b = p_.blocks[pc];
+      const Block& b = p_->blocks[pc_];
       if (b.flags & kProgramLabel) {
-        if (main_label_ && pc == *main_label_) {
-          ++pc;
+        if (src_ == 0 && main_label_ && pc_ == *main_label_) {
+          ++pc_;
           continue;
         }
-        const int number = static_cast<int>(p_.begin_words(b)->value);
-        if (stack.empty()) {
-          d_.warning({b.line, 1}, fmt::format("main program runs into program {} without "
-                                              "M30/M02; taken as its end", number));
-        } else {
-          d_.error({b.line, 1}, fmt::format("subprogram {} runs into program {} without M99",
-                                            stack.back().program, number));
-        }
-        return;
+        const int number = static_cast<int>(p_->begin_words(b)->value);
+        warning({b.line, 1}, fmt::format("{} runs into program {} without {}: LinuxCNC runs on through it",
+                                         stack_.empty() ? "the main program" : fmt::format("subprogram {}", stack_.back().program),
+                                         number, stack_.empty() ? "M30/M02" : "M99"));
+        ++pc_;
+        continue;
       }
-      if (o_.progress && tp_.executed_blocks % 65536 == 0) o_.progress(pc, n);
-      // An expansion that does not end is told at the call that repeats it.
-      const std::uint32_t expanding = stack.empty() ? b.line : p_.blocks[stack.front().return_block - 1].line;
+      if (o_.progress && tp_.executed_blocks % 65536 == 0) o_.progress(pc_, n);
+      // An expansion that does not end is told at the call that repeats it, or the block.
+      const std::uint32_t expanding = stack_.empty() ? b.line : main().blocks[stack_.front().return_block - 1].line;
       if (++tp_.executed_blocks > o_.max_executed_blocks) {
-        d_.error({expanding, 1}, fmt::format("more than {} blocks executed: endless subprogram "
-                                             "loop?", o_.max_executed_blocks));
+        d_.error(main().file, {expanding, 1},
+                 fmt::format("more than {} blocks executed: an endless loop or subprogram recursion?",
+                             o_.max_executed_blocks));
         return;
       }
       if ((b.flags & kBlockDelete) && o_.block_delete) {
-        ++pc;
+        ++pc_;
         continue;
       }
       Flow flow = Flow::kNext;
       try {
+        if (b.flags & kControl) {
+          run_control(p_->controls[links().of_block[pc_]]);
+          continue;
+        }
         flow = execute_block(b);
       } catch (const BlockError& e) {
-        d_.error(p_.location(b, e.offset), e.message);
+        const std::size_t errors = d_.error_count();
+        error(p_->location(b, e.offset), e.message);
+        // Where a control line fails the flow is unknown; an error told before is a loop
+        // running into it again: nothing more to learn.
+        if ((b.flags & kControl) || d_.error_count() == errors) return;
       } catch (const TooManyMoves&) {
-        d_.error({expanding, 1},
-                 fmt::format("the program expands to more than {} moves (subprogram repeats or canned-cycle "
-                             "pecks{}); --max-moves raises the bound",
-                             o_.max_moves, stack.empty() ? "" : fmt::format("; reached at line {}", b.line)));
+        d_.error(main().file, {expanding, 1},
+                 fmt::format("the program expands to more than {} moves (loops, subprogram repeats or "
+                             "canned-cycle pecks{}); --max-moves raises the bound",
+                             o_.max_moves, stack_.empty() ? ""
+                             : src_ == 0 ? fmt::format("; reached at line {}", b.line)
+                                         : fmt::format("; reached at {}:{}", p_->file, b.line)));
         return;
       }
       switch (flow) {
-        case Flow::kNext: ++pc; break;
+        case Flow::kNext: ++pc_; break;
         case Flow::kEnd: return;
         case Flow::kCall: {
           if (call_count_ <= 0) {
-            ++pc;
+            ++pc_;
             break;
           }
           const auto it = labels_.find(call_program_);
-          if (it == labels_.end()) {
-            d_.error(p_.location(b, call_offset_),
+          if (src_ != 0 || it == labels_.end()) {
+            error(p_->location(b, call_offset_),
                      fmt::format("M98 P{}: no program O{} / %{} in this file", call_program_,
                                  call_program_, call_program_));
-            ++pc;
+            ++pc_;
             break;
           }
-          if (static_cast<int>(stack.size()) >= o_.max_subprogram_depth) {
-            d_.error(p_.location(b, call_offset_),
+          if (static_cast<int>(stack_.size()) >= o_.max_subprogram_depth) {
+            error(p_->location(b, call_offset_),
                      fmt::format("M98 P{}: subprograms nested deeper than {} (recursion?)",
                                  call_program_, o_.max_subprogram_depth));
             return;
           }
-          stack.push_back({pc + 1, it->second + 1, call_count_, call_program_});
-          pc = it->second + 1;
+          CallFrame f;
+          f.return_block = pc_ + 1;
+          f.start_block = it->second + 1;
+          f.remaining = call_count_;
+          f.program = call_program_;
+          stack_.push_back(std::move(f));
+          pc_ = it->second + 1;
           break;
         }
         case Flow::kReturn:
-          if (stack.empty()) {
-            d_.warning(p_.location(b, b.offset),
+          if (stack_.empty()) {
+            warning(p_->location(b, b.offset),
                        "M99 in the main program: taken as its end (a controller would "
                        "restart it)");
             return;
           }
-          if (--stack.back().remaining > 0) {
-            pc = stack.back().start_block;
+          if (stack_.back().oword) {
+            error(p_->location(b, b.offset),
+                  fmt::format("M99 inside {}: an o-word subroutine returns with endsub or return",
+                              control_name(stack_.back().sub_source, stack_.back().sub_control)));
+            return;
+          }
+          if (--stack_.back().remaining > 0) {
+            pc_ = stack_.back().start_block;
           } else {
-            pc = stack.back().return_block;
-            stack.pop_back();
+            pc_ = stack_.back().return_block;
+            stack_.pop_back();
           }
           break;
       }
     }
   }
 
+  // ---- o-word control flow (LinuxCNC) ---------------------------------------------------
+  const Program& main() const { return *sources_[0].program; }
+  const detail::ControlLinks& links() const { return sources_[src_].links; }
+  std::uint32_t block_of(std::uint32_t control) const { return p_->controls[control].block; }
+  std::uint32_t index_of(const Control& c) const { return static_cast<std::uint32_t>(&c - p_->controls.data()); }
+
+  std::string control_name(std::uint32_t source, std::uint32_t control) const {
+    const Program& p = *sources_[source].program;
+    const std::string& l = p.labels[p.controls[control].label];
+    return fmt::format("o{} sub", l.front() >= '0' && l.front() <= '9' ? l : "<" + l + ">");
+  }
+
+  /// Runs one o-word line: sets pc_ to the block that runs next.
+  void run_control(const Control& c) {
+    const std::uint32_t i = index_of(c);
+    const auto& partner = links().partner;
+    auto condition = [&](const Control& k) { return eval(p_->control_args[k.first_arg]) != 0; };
+    switch (c.kind) {
+      case ControlKind::kSub:  // a definition: its body runs when called
+        pc_ = block_of(partner[i]) + 1;
+        return;
+      case ControlKind::kCall: call(c); return;
+      case ControlKind::kEndSub:
+      case ControlKind::kReturn: return_from(c); return;
+      case ControlKind::kIf:
+        for (std::uint32_t k = i;; k = partner[k]) {
+          const Control& branch = p_->controls[k];
+          if (branch.kind == ControlKind::kEndIf || branch.kind == ControlKind::kElse ||
+              condition(branch)) {
+            pc_ = branch.block + 1;
+            return;
+          }
+        }
+      case ControlKind::kElseIf:
+      case ControlKind::kElse:  // the branch before ran: the chain is done
+        pc_ = block_of(links().endif[i]) + 1;
+        return;
+      case ControlKind::kEndIf:
+      case ControlKind::kDo: ++pc_; return;
+      case ControlKind::kWhile:
+        if (links().closes_do[i]) {
+          pc_ = condition(c) ? block_of(partner[i]) + 1 : pc_ + 1;
+        } else {
+          pc_ = condition(c) ? pc_ + 1 : block_of(partner[i]) + 1;
+        }
+        return;
+      case ControlKind::kEndWhile: pc_ = block_of(partner[i]); return;
+      case ControlKind::kRepeat: {
+        const double v = eval(p_->control_args[c.first_arg]);
+        const double count = std::round(v);
+        if (!(count <= 1e15)) throw BlockError{c.keyword, fmt::format("repeat count {} is not a number of passes", v)};
+        if (count < 1) {
+          pc_ = block_of(partner[i]) + 1;
+          return;
+        }
+        std::erase_if(repeats_, [&](const RepeatCount& r) { return r.control == i; });
+        repeats_.push_back({i, static_cast<std::int64_t>(count)});
+        ++pc_;
+        return;
+      }
+      case ControlKind::kEndRepeat: {
+        const std::uint32_t opener = partner[i];
+        const auto it = std::find_if(repeats_.begin(), repeats_.end(),
+                                     [&](const RepeatCount& r) { return r.control == opener; });
+        if (it != repeats_.end() && --it->left > 0) {
+          pc_ = block_of(opener) + 1;
+          return;
+        }
+        if (it != repeats_.end()) repeats_.erase(it);
+        ++pc_;
+        return;
+      }
+      case ControlKind::kBreak: {
+        pc_ = block_of(partner[partner[i]]) + 1;  // after the end of the while or do loop
+        return;
+      }
+      case ControlKind::kContinue:  // of a while loop (the linker refuses one of a do loop)
+        pc_ = block_of(partner[i]);  // the while's test
+        return;
+    }
+  }
+
+  void call(const Control& c) {
+    std::string label;
+    if (c.label != kNone) {
+      label = p_->labels[c.label];
+    } else {
+      const double v = eval(c.label_expr);
+      if (v != std::floor(v) || !(v >= 0 && v <= 99999999)) {
+        throw BlockError{c.offset, fmt::format("o[{}]: an o-word number is a whole number from 0 to 99999999", v)};
+      }
+      label = fmt::format("{}", static_cast<long long>(v));
+    }
+    const auto [source, sub] = find_sub(c, label);
+    std::size_t depth = 0;
+    for (const CallFrame& f : stack_) depth += f.oword;
+    if (depth >= static_cast<std::size_t>(o_.max_oword_depth)) {
+      throw BlockError{c.offset, fmt::format("o-word calls nested deeper than {} (LinuxCNC's limit; recursion "
+                                             "that does not end?)", o_.max_oword_depth)};
+    }
+    std::array<double, kLocalParameters> args{};
+    for (std::uint32_t k = 0; k < c.arg_count; ++k) args[k] = eval(p_->control_args[c.first_arg + k]);
+    CallFrame f;
+    f.oword = true;
+    f.source = src_;
+    f.return_block = pc_ + 1;
+    f.sub_source = source;
+    f.sub_control = sub;
+    // #1-#30 are the arguments (unset ones 0, as LinuxCNC 2.9 runs it), the caller's come back.
+    for (int k = 0; k < kLocalParameters; ++k) {
+      f.saved_locals[k] = read_parameter(k + 1);
+      params_[k + 1] = args[k];
+    }
+    for (std::uint32_t id = 0; id < named_.size(); ++id) {
+      if (named_set_[id] && !is_global(id)) {
+        f.saved_named.emplace_back(id, named_[id]);
+        named_set_[id] = false;
+      }
+    }
+    f.saved_repeats = std::exchange(repeats_, {});
+    set_named("_value", 0);
+    set_named("_value_returned", 0);
+    if (src_ == 0 && source != 0) attribution_block_ = pc_;
+    stack_.push_back(std::move(f));
+    switch_to(source);
+    pc_ = block_of(sub) + 1;
+  }
+
+  void return_from(const Control& c) {
+    const std::uint32_t sub = links().partner[index_of(c)];
+    if (stack_.empty() || !stack_.back().oword || stack_.back().sub_source != src_ ||
+        stack_.back().sub_control != sub) {
+      throw BlockError{c.offset, fmt::format("{} reached without a call of it", control_name(src_, sub))};
+    }
+    if (c.arg_count > 0) {
+      const double value = eval(p_->control_args[c.first_arg]);
+      set_named("_value", value);
+      set_named("_value_returned", 1);
+    }
+    CallFrame& f = stack_.back();
+    for (int k = 0; k < kLocalParameters; ++k) params_[k + 1] = f.saved_locals[k];
+    for (std::uint32_t id = 0; id < named_.size(); ++id) {
+      if (!is_global(id)) named_set_[id] = false;
+    }
+    for (const auto& [id, value] : f.saved_named) named_[id] = value, named_set_[id] = true;
+    repeats_ = std::move(f.saved_repeats);
+    pc_ = f.return_block;
+    switch_to(f.source);
+    stack_.pop_back();
+  }
+
+  /// The `sub` of `label`: in this file, the program, a subroutine file read before, or
+  /// `label`.ngc on the subroutine path (as LinuxCNC's SUBROUTINE_PATH), then beside the program.
+  std::pair<std::uint32_t, std::uint32_t> find_sub(const Control& c, const std::string& label) {
+    auto defined_in = [&](std::uint32_t s) -> std::optional<std::uint32_t> {
+      const Program& p = *sources_[s].program;
+      const auto it = std::find(p.labels.begin(), p.labels.end(), label);
+      if (it == p.labels.end()) return std::nullopt;
+      const std::uint32_t sub = sources_[s].links.sub_of_label[static_cast<std::size_t>(it - p.labels.begin())];
+      if (sub == kNone) return std::nullopt;
+      return sub;
+    };
+    if (const auto sub = defined_in(src_)) return {src_, *sub};
+    for (std::uint32_t s = 0; s < sources_.size(); ++s) {
+      if (const auto sub = defined_in(s)) return {s, *sub};
+    }
+    const std::string name = label.front() >= '0' && label.front() <= '9' ? label : "<" + label + ">";
+    std::vector<std::filesystem::path> dirs(o_.subroutine_path.begin(), o_.subroutine_path.end());
+    dirs.push_back(std::filesystem::path(main().file).parent_path());
+    for (const auto& dir : dirs) {
+      const std::filesystem::path file = (dir.empty() ? std::filesystem::path(".") : dir) / (label + ".ngc");
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(file, ec)) continue;
+      const std::uint32_t s = load(c, file.string());
+      if (const auto sub = defined_in(s)) return {s, *sub};
+      throw BlockError{c.offset, fmt::format("o{} call: {} has no o{} sub", name, file.string(), name)};
+    }
+    std::string where;
+    for (const auto& dir : dirs) where += fmt::format("{}{}", where.empty() ? "" : ", ", dir.empty() ? "." : dir.string());
+    throw BlockError{c.offset, fmt::format("o{} call: no o{} sub in this file and no {}.ngc in {} "
+                                           "(--subroutine-path adds folders)", name, name, label, where)};
+  }
+
+  std::uint32_t load(const Control& c, const std::string& file) {
+    Expected<std::string> text = read_file(file);
+    if (!text) throw BlockError{c.offset, text.error()};
+    auto program = std::make_unique<Program>();
+    ParseResult parsed = parse(file, std::move(*text));
+    for (const Diagnostic& d : parsed.diagnostics) {
+      if (d.severity == Severity::kError) d_.error(d.file, d.location, d.message);
+      else d_.warning(d.file, d.location, d.message);
+    }
+    if (!parsed.ok()) throw BlockError{c.offset, fmt::format("subroutine file {} has errors", file)};
+    *program = std::move(parsed.program);
+    const std::size_t errors = d_.error_count();
+    const Program& ref = *program;
+    add_source(ref, std::move(program));
+    if (d_.error_count() > errors) throw BlockError{c.offset, fmt::format("subroutine file {} has errors", file)};
+    return static_cast<std::uint32_t>(sources_.size() - 1);
+  }
+
+  void switch_to(std::uint32_t source) {
+    src_ = source;
+    p_ = sources_[source].program;
+  }
+
+  void set_named(const std::string& name, double value) {
+    const std::uint32_t id = named_id(name);
+    named_[id] = value;
+    named_set_[id] = true;
+  }
+  bool is_global(std::uint32_t id) const { return named_kind_[id] != Predefined::kLocal; }
+
   enum class Flow { kNext, kEnd, kCall, kReturn };
 
   // ---- expressions ---------------------------------------------------------------------
   double eval(std::uint32_t node) {
-    const ExprNode& e = p_.exprs[node];
+    const ExprNode& e = p_->exprs[node];
     switch (e.op) {
       case ExprOp::kNumber: return e.number;
       case ExprOp::kParameter: return read_parameter(parameter_number(e));
-      case ExprOp::kNamed:
-        if (!named_set_[e.name]) {
-          throw BlockError{e.offset, fmt::format("named parameter #<{}> is used before it is "
-                                                 "set", p_.names[e.name])};
-        }
-        return named_[e.name];
+      case ExprOp::kNamed: {
+        const std::uint32_t id = sources_[src_].name_ids[e.name];
+        if (named_set_[id]) return named_[id];
+        if (const auto v = predefined_value(named_kind_[id])) return *v;
+        throw BlockError{e.offset, fmt::format("named parameter #<{}> is used before it is set{}", p_->names[e.name],
+                                               stack_.empty() || !stack_.back().oword ? ""
+                                               : " (a name without '_' is local to its subroutine)")};
+      }
       case ExprOp::kNegate: return -eval(e.lhs);
-      case ExprOp::kFunction: return apply(e, eval(e.lhs));
+      case ExprOp::kFunction:
+        if (e.function == Function::kExists) {
+          const ExprNode& parameter = p_->exprs[e.lhs];
+          if (parameter.op == ExprOp::kParameter) {
+            const double n = eval(parameter.lhs);
+            return n >= 1 && n <= kLinuxCncParameters && n == std::floor(n) ? 1.0 : 0.0;
+          }
+          const std::uint32_t id = sources_[src_].name_ids[parameter.name];
+          return named_set_[id] || predefined_value(named_kind_[id]) ? 1.0 : 0.0;
+        }
+        return apply(e, eval(e.lhs));
       case ExprOp::kAtan2:
         return units::rad_to_deg(std::atan2(eval(e.lhs), eval(e.rhs)));
       default: break;
@@ -400,8 +735,51 @@ class Resolver {
         if (x < 0) throw domain("SQRT");
         return std::sqrt(x);
       case Function::kTan: return std::tan(deg_to_rad(x));
+      case Function::kExists: break;  // read in eval: its argument is a name, not a value
     }
     return x;
+  }
+
+  /// A predefined named parameter's value; nothing for the others.
+  std::optional<double> predefined_value(Predefined kind) const {
+    const auto in_file_units = [&](const AxisVector& v, int axis) {
+      return is_rotary(axis) ? units::rad_to_deg(v[axis]) : v[axis] / unit_scale();
+    };
+    switch (kind) {
+      case Predefined::kLocal:
+      case Predefined::kGlobal: return std::nullopt;
+      case Predefined::kX: case Predefined::kY: case Predefined::kZ:
+      case Predefined::kA: case Predefined::kB: case Predefined::kC:
+        return in_file_units(pos_, static_cast<int>(kind) - static_cast<int>(Predefined::kX));
+      case Predefined::kAbsX: case Predefined::kAbsY: case Predefined::kAbsZ:
+      case Predefined::kAbsA: case Predefined::kAbsB: case Predefined::kAbsC:
+        return in_file_units(to_machine(pos_), static_cast<int>(kind) - static_cast<int>(Predefined::kAbsX));
+      case Predefined::kLine: return p_->blocks[pc_].line;
+      case Predefined::kCallLevel:
+        return static_cast<double>(std::count_if(stack_.begin(), stack_.end(), [](const CallFrame& f) { return f.oword; }));
+      case Predefined::kTask: return 0;
+      case Predefined::kCoordSystem: return work_offset_ <= 6 ? 530 + 10 * work_offset_ : 584 + work_offset_;
+      case Predefined::kMotionMode: return cycle_ != 0 ? cycle_ : motion_;
+      case Predefined::kPlane: return plane_ == Plane::kXY ? 170 : plane_ == Plane::kZX ? 180 : 190;
+      case Predefined::kFeed:
+        return feed_mode_ == FeedMode::kPerMinute ? feed_ * units::kSecondsPerMinute / unit_scale()
+               : feed_mode_ == FeedMode::kInverseTime ? feed_ * units::kSecondsPerMinute
+                                                      : feed_ / unit_scale();
+      case Predefined::kMetric: return !inch_;
+      case Predefined::kImperial: return inch_;
+      case Predefined::kAbsolute: return !incremental_;
+      case Predefined::kIncremental: return incremental_;
+      case Predefined::kInverseTime: return feed_mode_ == FeedMode::kInverseTime;
+      case Predefined::kUnitsPerMinute: return feed_mode_ == FeedMode::kPerMinute;
+      case Predefined::kUnitsPerRev: return feed_mode_ == FeedMode::kPerRevolution;
+      case Predefined::kIjkAbsolute: return absolute_ijk_;
+      case Predefined::kCurrentTool: return tool_;
+      case Predefined::kSelectedTool: return next_tool_;
+      case Predefined::kToolOffset: return tool_length_ != ToolLength::kOff;
+      case Predefined::kRetractRPlane: return !retract_to_r_;  // G98, as LinuxCNC 2.9 answers
+      case Predefined::kRetractOldZ: return retract_to_r_;
+    }
+    return std::nullopt;
   }
 
   int parameter_number(const ExprNode& e) {
@@ -422,9 +800,15 @@ class Resolver {
   // ---- one block -----------------------------------------------------------------------
   void gather(const Block& b) {
     w_.clear();
-    for (const Word* w = p_.begin_words(b); w != p_.end_words(b); ++w) {
+    for (const Word* w = p_->begin_words(b); w != p_->end_words(b); ++w) {
       if (w->letter == '#') {
-        const Assignment& a = p_.assignments[w->expr()];
+        const Assignment& a = p_->assignments[w->expr()];
+        // A named parameter exists (as 0) once its assignment is read: `#<n> = [#<n> + 1]`
+        // counts from 0, as LinuxCNC reads it.
+        if (const ExprNode& t = p_->exprs[a.target]; t.op == ExprOp::kNamed) {
+          const std::uint32_t id = sources_[src_].name_ids[t.name];
+          if (!named_set_[id] && !predefined_value(named_kind_[id])) named_[id] = 0, named_set_[id] = true;
+        }
         w_.assignments.emplace_back(a.target, eval(a.value));
         continue;
       }
@@ -518,10 +902,14 @@ class Resolver {
 
     // Parameter assignments take effect once the block is read, before it executes.
     for (const auto& [target, value] : w_.assignments) {
-      const ExprNode& t = p_.exprs[target];
+      const ExprNode& t = p_->exprs[target];
       if (t.op == ExprOp::kNamed) {
-        named_[t.name] = value;
-        named_set_[t.name] = true;
+        const std::uint32_t id = sources_[src_].name_ids[t.name];
+        if (predefined_value(named_kind_[id])) {
+          throw BlockError{t.offset, fmt::format("#<{}> is a read-only parameter of the controller", p_->names[t.name])};
+        }
+        named_[id] = value;
+        named_set_[id] = true;
       } else {
         const int number = parameter_number(t);
         if (number == 0) throw BlockError{t.offset, "#0 is the null parameter and cannot be set"};
@@ -529,13 +917,13 @@ class Resolver {
       }
     }
 
-    // Units first: every number of the block, F included, is read in the block's units.
-    if (const auto& g = group(Group::kUnits)) inch_ = g->code == 200;
+    // The standard's order of execution: feed mode, then F, then units (so `G20 F6` is 6 mm/min
+    // after G21, as LinuxCNC runs it); the axis words are read in the block's units.
     if (const auto& g = group(Group::kFeedMode)) {
       const FeedMode mode = g->code == 930   ? FeedMode::kInverseTime
                             : g->code == 950 ? FeedMode::kPerRevolution
                                              : FeedMode::kPerMinute;
-      if (mode != feed_mode_) feed_ = 0;  // a feed of another mode means nothing in this one
+      if (mode != feed_mode_) feed_ = angular_feed_ = 0;  // a feed of another mode means nothing in this one
       feed_mode_ = mode;
     }
     if (w_.has('F')) {
@@ -545,7 +933,9 @@ class Resolver {
       feed_ = feed_mode_ == FeedMode::kInverseTime ? f / units::kSecondsPerMinute
               : feed_mode_ == FeedMode::kPerMinute ? f * unit_scale() / units::kSecondsPerMinute
                                                    : f * unit_scale();
+      angular_feed_ = f / units::kSecondsPerMinute;  // deg/s, for moves of rotary axes only
     }
+    if (const auto& g = group(Group::kUnits)) inch_ = g->code == 200;
     if (w_.has('S')) use('S');
     if (w_.has('T')) {
       use('T');
@@ -561,11 +951,12 @@ class Resolver {
       if (known_machine_function(m.code)) {
         for (char c : {'P', 'Q', 'L'}) use(c);  // LinuxCNC's outputs and waits (M62-M68) take them
       }
+      if (m.code == 19) use('R'), use('Q'), use('P');  // spindle orientation: angle, direction, wait
       if (classify_m(m.code) != MGroup::kOther || known_machine_function(m.code)) continue;
       if (const KinematicCode* k = kinematic_code(m.code)) {
         kinematics_rtcp_ = k->rtcp;
       } else {
-        d_.warning(p_.location(b, m.offset),
+        warning(p_->location(b, m.offset),
                    fmt::format("M{} is not a code of this dialect: taken as a machine function that stops "
                                "the motion, the kinematic mode unchanged (a machine file's [dialect] table "
                                "maps RTCP codes)", m.code));
@@ -583,6 +974,7 @@ class Resolver {
       plane_ = g->code == 170 ? Plane::kXY : g->code == 180 ? Plane::kZX : Plane::kYZ;
     }
     if (const auto& g = group(Group::kToolLength)) {
+      double offset = 0;  // G49
       if (g->code == 490) {
         tool_length_ = ToolLength::kOff;
         length_offset_ = 0;
@@ -590,7 +982,13 @@ class Resolver {
         tool_length_ = g->code == 434 ? ToolLength::kRtcp : ToolLength::kLength;
         use('H');
         length_offset_ = w_.has('H') ? static_cast<int>(whole('H', 0, 99999, "length offset")) : tool_;
+        const int tool = length_offset_ != 0 ? length_offset_ : tool_;  // H0: the tool in the spindle (LinuxCNC)
+        offset = tool == 0 ? 0.0 : tool_length(tool, g->offset);
       }
+      // The tool stays where it is, so the program's Z moves by the change; not where the block
+      // also changes the tool (M6): LinuxCNC then reads the position back as it was.
+      if (!m_group(MGroup::kToolChange)) pos_[kZ] -= offset - tool_offset_z_;
+      tool_offset_z_ = offset;
     }
     if (const auto& g = group(Group::kWorkOffset)) {
       int index = g->code / 10 - 53;  // G54 -> 1
@@ -602,7 +1000,7 @@ class Resolver {
       select_work_offset(index);
     }
     if (const auto& g = group(Group::kPathControl)) {
-      exact_stop_ = g->code == 610;
+      exact_stop_ = g->code != 640;  // G61 exact path and G61.1 exact stop both stop at each end
       if (g->code == 640) use('P'), use('Q');
     }
     if (group(Group::kLookAhead)) use('P'), use('Q');  // G05.1 Q1 / G08 P1: on or off
@@ -637,8 +1035,12 @@ class Resolver {
     if (axes && !axes_consumed) {
       if (cycle_ != 0 && !g53) canned_cycle(b);
       else motion(b, g53);
+    } else if (!axes_consumed && full_circle()) {
+      motion(b, false);
     } else if (g53) {
       throw BlockError{non_modal[0].offset, "G53 needs axis words"};
+    } else if (!axes_consumed && cycle_ == 0 && group(Group::kMotion) && (motion_ == 0 || motion_ == 10)) {
+      motion(b, false);  // `G0` or `G1` alone: a move of length 0, as LinuxCNC makes it
     }
     if (stops && !tp_.moves.empty()) tp_.moves.back().flags |= kStopAfter;
 
@@ -666,7 +1068,7 @@ class Resolver {
     }
     for (char c : {'P', 'Q', 'L', 'D', 'H'}) {
       if (w_.has(c) && !(used_ & (1u << letter_index(c)))) {
-        d_.warning(p_.location(b, w_.at(c)), fmt::format("{} word has no effect in this block", c));
+        warning(p_->location(b, w_.at(c)), fmt::format("{} word has no effect in this block", c));
       }
     }
     return flow;
@@ -692,11 +1094,11 @@ class Resolver {
         for (int i = 0; i < kAxisCount; ++i) {
           if (named[i]) via[i] = incremental_ ? pos_[i] + given[i] : given[i];
         }
-        if (any) push_rapid(b, via);
+        push_rapid(b, via);  // without axis words a move of length 0, as LinuxCNC makes it
         AxisVector target = via;
         const AxisVector o = origin();
         for (int i = 0; i < kAxisCount; ++i) {
-          if (named[i] || !any) target[i] = home[i] - o[i];
+          if (named[i] || !any) target[i] = home[i] - o[i] - (i == kZ ? tool_offset_z_ : 0.0);
         }
         push_rapid(b, target);
         return;
@@ -743,6 +1145,24 @@ class Resolver {
     }
   }
 
+  /// A block of an arc mode with an in-plane centre offset and no axis words: a full circle
+  /// (LinuxCNC, as `G2 I5` or a later `J1`).
+  bool full_circle() const {
+    if ((motion_ != 20 && motion_ != 30) || cycle_ != 0) return false;
+    const PlaneAxes pa = plane_axes(plane_);
+    return w_.has("IJK"[pa.first]) || w_.has("IJK"[pa.second]);
+  }
+
+  static bool rotary_only(const AxisVector& from, const AxisVector& to) {
+    bool turns = false;
+    for (int i = 0; i < kAxisCount; ++i) {
+      if (from[i] == to[i]) continue;
+      if (!is_rotary(i)) return false;
+      turns = true;
+    }
+    return turns;
+  }
+
   void motion(const Block& b, bool g53) {
     AxisVector target = pos_;
     const AxisVector o = origin();
@@ -751,7 +1171,7 @@ class Resolver {
       if (!w_.has(kAxisLetters[i])) continue;
       tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << i));
       const double v = axis_word(i);
-      target[i] = g53 ? v - o[i] : incremental_ ? pos_[i] + v : v;
+      target[i] = g53 ? v - o[i] - (i == kZ ? tool_offset_z_ : 0.0) : incremental_ ? pos_[i] + v : v;
     }
     if (g53 && motion_ != 0 && motion_ != 10) {
       throw BlockError{g_offset(530), "G53 works with G00 or G01 only"};
@@ -772,6 +1192,9 @@ class Resolver {
                            : motion_ == 20 ? MoveKind::kArcCw
                                            : MoveKind::kArcCcw);
     mv.end = target;
+    if (feed_move && feed_mode_ == FeedMode::kPerMinute && rotary_only(pos_, target)) {
+      mv.feed = angular_feed_;  // G94 F is deg/min where only rotary axes move, in G20 too
+    }
     if (g53) mv.flags |= kMachineCoords;
     if (g_offset(90) != kNone) mv.flags |= kExactStop;
     if (motion_ == 20 || motion_ == 30) {
@@ -785,6 +1208,7 @@ class Resolver {
   // ---- canned cycles (LinuxCNC / Fanuc semantics) -------------------------------------------
   void cancel_cycle() {
     cycle_ = 0;
+    cycle_start_height_.reset();
     cycle_r_.reset();
     cycle_bottom_.reset();
     cycle_q_.reset();
@@ -828,8 +1252,10 @@ class Resolver {
     }
     // Repeats are bounded: each makes moves within this one block.
     const int repeats = w_.has('L') ? static_cast<int>(whole('L', 0, 10000, "cycle repeat count")) : 1;
-    double height = pos_[d];
-    const double r = incremental_ ? height + *cycle_r_ : *cycle_r_;
+    // The height before the first block of this run of cycles: G98 returns to it, and a G91 R is
+    // counted from it, in every later block of the run too (as LinuxCNC).
+    if (!cycle_start_height_) cycle_start_height_ = pos_[d];
+    const double r = incremental_ ? *cycle_start_height_ + *cycle_r_ : *cycle_r_;
     const double bottom = incremental_ ? r + *cycle_bottom_ : *cycle_bottom_;
     if (bottom > r) {
       throw BlockError{at, fmt::format("{} hole bottom {}{:.4f} mm is above the R plane {:.4f} mm",
@@ -841,11 +1267,8 @@ class Resolver {
       t[d] = value;
       return t;
     };
-    if (height < r) {
-      push_rapid(b, along(r));
-      height = r;
-    }
-    const double clear = retract_to_r_ ? r : height;
+    if (*cycle_start_height_ < r) push_rapid(b, along(r));  // in every block of the run, as LinuxCNC
+    const double clear = retract_to_r_ ? r : std::max(*cycle_start_height_, r);
     for (int k = 0; k < repeats; ++k) {
       // Position in the plane at the current height, then down to R.
       AxisVector hole = pos_;
@@ -955,8 +1378,8 @@ class Resolver {
     }
     a.start_radius_mm = std::hypot(s1 - c1, s2 - c2);
     a.end_radius_mm = std::hypot(e1 - c1, e2 - c2);
-    const double tol = std::max(arc_tolerance_mm(),
-                                o_.arc_radius_tolerance_rel * a.start_radius_mm);
+    const double tol = std::max(arc_tolerance_mm(),  // relative to the larger radius, as LinuxCNC
+                                o_.arc_radius_tolerance_rel * std::max(a.start_radius_mm, a.end_radius_mm));
     if (a.start_radius_mm < 1e-9) throw BlockError{at, "arc with zero radius"};
     if (std::fabs(a.end_radius_mm - a.start_radius_mm) > tol) {
       throw BlockError{at, fmt::format("{} end radius {:.4f} mm differs from start {:.4f} mm "
@@ -1058,6 +1481,16 @@ class Resolver {
     reframe(machine);
   }
 
+  /// The Z offset of tool `number` in the tool table; a tool the table lacks is an error, as in
+  /// LinuxCNC (without a table every tool's offset is 0: the machine file's tool length holds).
+  double tool_length(int number, std::uint32_t at) const {
+    if (o_.tool_table.empty()) return 0.0;
+    for (const ToolEntry& t : o_.tool_table) {
+      if (t.number == number) return t.z_offset_mm;
+    }
+    throw BlockError{at, fmt::format("tool {} is not in the tool table", number)};
+  }
+
   std::uint16_t current_frame() {
     Frame f;
     f.origin = origin();
@@ -1081,7 +1514,8 @@ class Resolver {
   Move base_move(const Block& b, MoveKind kind) {
     Move mv;
     mv.kind = kind;
-    mv.block = static_cast<std::uint32_t>(&b - p_.blocks.data());
+    // A move of a subroutine file belongs to the program's block that called into it.
+    mv.block = src_ == 0 ? static_cast<std::uint32_t>(&b - p_->blocks.data()) : attribution_block_;
     mv.plane = plane_;
     mv.feed_mode = feed_mode_;
     mv.feed = kind == MoveKind::kRapid ? 0.0 : feed_;
@@ -1110,17 +1544,26 @@ class Resolver {
     append(mv);
   }
 
-  const Program& p_;
   const ResolveOptions& o_;
   Diagnostics d_;
+  std::vector<Source> sources_;  // [0] the program, then the subroutine files it called
+  const Program* p_ = nullptr;   // the file of the running block: sources_[src_]
+  std::uint32_t src_ = 0;
+  std::uint32_t pc_ = 0;         // the running block, in p_
+  std::vector<CallFrame> stack_;
+  std::vector<RepeatCount> repeats_;  // running repeat loops of the current call level
+  std::uint32_t attribution_block_ = 0;  // the program's block that called into a subroutine file
   Toolpath tp_;
   BlockWords w_;
   std::uint32_t used_ = 0;  // letters the current block consumed
   std::optional<std::uint32_t> main_label_;
   std::unordered_map<int, std::uint32_t> labels_;
   std::unordered_map<int, double> params_;
+  // Named parameters of every source by one id (a global one is shared between files).
+  std::unordered_map<std::string, std::uint32_t> named_ids_;
   std::vector<double> named_;
   std::vector<bool> named_set_;
+  std::vector<Predefined> named_kind_;
   // Modal state.
   bool inch_ = false;
   bool incremental_ = false;
@@ -1129,10 +1572,12 @@ class Resolver {
   Plane plane_ = Plane::kXY;
   FeedMode feed_mode_ = FeedMode::kPerMinute;
   double feed_ = 0;
+  double angular_feed_ = 0;  // the same F as deg/s (G94)
   int motion_ = 0;
   int cycle_ = 0;  // active canned cycle (G code x 10), 0 for none
   bool retract_to_r_ = false;  // G99
   std::optional<double> cycle_r_, cycle_bottom_, cycle_q_, cycle_dwell_s_;  // [mm], [s]
+  std::optional<double> cycle_start_height_;  // [mm] before the run of cycles
   ToolLength tool_length_ = ToolLength::kOff;  // G43 G43.4 G49
   bool kinematics_rtcp_ = false;                // the dialect's kinematic M codes (M428 M429)
 
@@ -1142,6 +1587,7 @@ class Resolver {
     return found;
   }
   int length_offset_ = 0;
+  double tool_offset_z_ = 0;  // [mm] of the active G43, from the tool table
   int tool_ = 0;
   int next_tool_ = 0;
   AxisVector pos_{};

@@ -1,6 +1,10 @@
 ndcomp_test(parser_test
   SOURCES parse_test.cpp resolve_test.cpp arc_test.cpp bad_input_test.cpp corpus_test.cpp
-          linuxcnc_oracle_test.cpp
+          linuxcnc_oracle_test.cpp oword_test.cpp
+  LIBS ndcomp::parser fmt::fmt)
+# LinuxCNC's rs274 on every corpus program: a process per program, the acceptance tier.
+ndcomp_test(rs274_oracle_test ACCEPTANCE
+  SOURCES rs274_oracle_test.cpp
   LIBS ndcomp::parser fmt::fmt)
 # Without the corpus its tests are skipped, saying where to point NDCOMP_CORPUS.
 add_test(NAME Corpus.MissingCorpusSaysWhereToPointIt

@@ -110,11 +110,11 @@ TEST(Parse, ErrorCountIsBounded) {
   EXPECT_NE(r.diagnostics.back().message.find("too many errors"), std::string::npos);
 }
 
-TEST(Parse, RefusesControlFlowByName) {
-  const ParseResult r = parse("t.nc", "IF [#1 GT 2] GOTO 10\no100 sub\n");
+TEST(Parse, RefusesMacroControlFlowByName) {
+  const ParseResult r = parse("t.nc", "IF [#1 GT 2] GOTO 10\nWHILE [1] DO 1\n");
   ASSERT_EQ(r.diagnostics.size(), 2u);
   EXPECT_EQ(r.diagnostics[0].message, "macro control flow (IF) is not supported");
-  EXPECT_NE(r.diagnostics[1].message.find("o-word control flow (O... SUB)"), std::string::npos);
+  EXPECT_EQ(r.diagnostics[1].message, "macro control flow (WHILE) is not supported");
 }
 
 TEST(Parse, DeepNestingIsAnErrorNotACrash) {

@@ -15,17 +15,8 @@ namespace {
 using test::run;
 constexpr double kTol = 1e-9;
 
-test::Resolved good(const std::string& text, const ResolveOptions& o = {}) {
-  test::Resolved r = run(text, o);
-  EXPECT_TRUE(r.ok()) << r.messages();
-  return r;
-}
-
-std::string first_error(const std::string& text, const ResolveOptions& o = {}) {
-  const test::Resolved r = run(text, o);
-  EXPECT_FALSE(r.ok());
-  return r.messages().substr(0, r.messages().find('\n'));
-}
+using test::first_error;
+using test::good;
 
 TEST(Resolve, AbsoluteAndIncrementalMoves) {
   const auto r = good("G90 G1 X10 Y5 F600\nG91 X1 Y-1\nG0 Z2\n");
@@ -39,7 +30,7 @@ TEST(Resolve, AbsoluteAndIncrementalMoves) {
 
 TEST(Resolve, InchScalesLinearWordsButNeverRotaryWords) {
   // FreeCAD PR #18103 fixed exactly this: rotary words get no inch factor.
-  const auto r = good("G20 G1 X1 A90 F10\nG21 X1\n");
+  const auto r = good("G20\nG1 X1 A90 F10\nG21 X1\n");  // F before G20 in one block would be mm/min
   EXPECT_NEAR(r.tp().moves[0].end[kX], 25.4, kTol);
   EXPECT_NEAR(r.tp().moves[0].end[kA], std::numbers::pi / 2, kTol);
   EXPECT_NEAR(r.tp().moves[0].feed, 25.4 * 10 / 60, kTol);
@@ -155,12 +146,12 @@ TEST(Resolve, EndlessLoopsAreBoundedAtTheOutermostCall) {
   ResolveOptions o;
   o.max_executed_blocks = 10000;
   EXPECT_EQ(first_error("M98 P1 L99999999\nM30\nO1\nG0 X1\nM99\n", o),
-            "test.nc:1:1: error: more than 10000 blocks executed: endless subprogram loop?");
+            "test.nc:1:1: error: more than 10000 blocks executed: an endless loop or subprogram recursion?");
   // 16 nested calls of 9999 repeats each, no move at all: 9999^16 blocks (it seemed to hang).
   std::string nested = "G21 G90\nM98 P1 L9999\nM30\n";
   for (int k = 1; k < 16; ++k) nested += fmt::format("O{}\nM98 P{} L9999\nM99\n", k, k + 1);
   nested += "O16\n#1=[#1+1]\nM99\n";
-  EXPECT_EQ(first_error(nested, o), "test.nc:2:1: error: more than 10000 blocks executed: endless subprogram loop?");
+  EXPECT_EQ(first_error(nested, o), "test.nc:2:1: error: more than 10000 blocks executed: an endless loop or subprogram recursion?");
   EXPECT_EQ(ResolveOptions{}.max_executed_blocks, 100'000'000u);
 }
 
@@ -169,13 +160,13 @@ TEST(Resolve, ExpansionIsBoundedInMovesAtTheCallThatRepeats) {
   o.max_moves = 1000;
   const test::Resolved repeat = run("G21 G90 G94 F100\nM98 P100 L99999999\nM30\nO100\nG91 G1 X0.001\nM99\n", o);
   EXPECT_FALSE(repeat.ok());
-  EXPECT_EQ(repeat.messages(), "test.nc:2:1: error: the program expands to more than 1000 moves (subprogram repeats "
-                               "or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n");
+  EXPECT_EQ(repeat.messages(), "test.nc:2:1: error: the program expands to more than 1000 moves (loops, subprogram "
+                               "repeats or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n");
   EXPECT_LE(repeat.resolved.toolpath.moves.size(), 1000u);
   // 10^9 pecks in one block: told at the block, before the pecks outgrow memory.
   EXPECT_EQ(first_error("G21 G90 G0 Z5\nG83 X5 Y5 Z-1000 R1 Q0.000001 F100\nM30\n", o),
-            "test.nc:2:1: error: the program expands to more than 1000 moves (subprogram repeats or canned-cycle "
-            "pecks); --max-moves raises the bound");
+            "test.nc:2:1: error: the program expands to more than 1000 moves (loops, subprogram repeats or "
+            "canned-cycle pecks); --max-moves raises the bound");
   // Exactly at the bound is fine.
   o.max_moves = 3;
   EXPECT_TRUE(run("G0 X1\nG0 X2\nG0 X3\n", o).ok());
@@ -297,7 +288,9 @@ TEST(Resolve, G30AndAdditionalWorkOffsets) {
   const auto& m = r.tp().moves;
   EXPECT_NEAR(r.tp().frames[m[0].frame].origin[kX], -100, kTol);
   EXPECT_EQ(r.tp().frames[m[0].frame].work_offset, 7);
-  EXPECT_NEAR(m[1].end[kX], 100, kTol);  // the G30 point is machine 0
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_NEAR(m[1].end[kX], 0, kTol);    // the intermediate point, here where the tool is
+  EXPECT_NEAR(m[2].end[kX], 100, kTol);  // the G30 point is machine 0
 }
 
 TEST(Resolve, M99InTheMainProgramEndsItWithAWarning) {

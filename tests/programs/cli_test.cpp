@@ -185,8 +185,8 @@ TEST_F(Cli, ProgramsWithoutFeedMovesAreRefusedWithNothingLeft) {
 
 TEST_F(Cli, ExpansionBoundIsAnOptionOfEveryReadingCommand) {
   write("rep.nc", "G21 G90 G94 F100\nM98 P100 L99999999\nM30\nO100\nG91 G1 X0.001\nM99\n");
-  const std::string message = path("rep.nc") + ":2:1: error: the program expands to more than 1000 moves (subprogram "
-                                               "repeats or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n";
+  const std::string message = path("rep.nc") + ":2:1: error: the program expands to more than 1000 moves (loops, "
+                                               "subprogram repeats or canned-cycle pecks; reached at line 5); --max-moves raises the bound\n";
   for (const std::string cmd : {"check '{0}' --max-moves 1000", "simulate '{0}' --max-moves 1000 -o '{1}'",
                                 "compensate '{0}' --max-moves 1000 -o '{1}'"}) {
     const RunResult r = ndcomp(fmt::format(fmt::runtime(cmd), path("rep.nc"), path("out")));

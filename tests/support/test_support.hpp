@@ -3,12 +3,18 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/resolve.hpp"
@@ -52,6 +58,28 @@ inline std::string missing_corpus(const std::filesystem::path& path) {
 
 inline std::filesystem::path data_dir() { return NDCOMP_TEST_DATA_DIR; }
 
+/// Every NC program of the corpus (by its file name's ending), sorted.
+inline std::vector<std::filesystem::path> corpus_programs() {
+  static const std::array<std::string, 8> kExt{".ngc", ".nc", ".gcode", ".gc", ".tap", ".cnc", ".txt", ".cyc"};
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(corpus_dir())) {
+    const auto& p = e.path();
+    if (!e.is_regular_file()) continue;
+    if (std::find(kExt.begin(), kExt.end(), p.extension().string()) != kExt.end() || p.filename() == "stdin") {
+      files.push_back(p);
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+/// What a refusal (`file:line:col: error: message; advice`) refuses, numbers blanked: for counts.
+inline std::string refusal_reason(const std::string& diagnostic) {
+  std::string r = diagnostic.substr(diagnostic.find(": error: ") + 9);
+  r = r.substr(0, r.find(';'));
+  return std::regex_replace(r, std::regex("[-0-9.]+"), "N");
+}
+
 struct Resolved {
   nc::ParseResult parsed;
   nc::ResolveResult resolved;
@@ -71,6 +99,24 @@ inline Resolved run(const std::string& text, const nc::ResolveOptions& options =
   Resolved r{nc::parse(name, text), {}};
   if (r.parsed.ok()) r.resolved = nc::resolve(r.parsed.program, options);
   return r;
+}
+
+/// Resolves `text`, expecting success (a failure of the calling test otherwise, with the messages).
+inline Resolved good(const std::string& text, const nc::ResolveOptions& options = {},
+                     const std::string& name = "test.nc") {
+  Resolved r = run(text, options, name);
+  if (!r.ok()) ADD_FAILURE() << r.messages();
+  return r;
+}
+
+/// The first error of a program that must be refused: `file:line:column: error: message`.
+inline std::string first_error(const std::string& text, const nc::ResolveOptions& options = {}) {
+  const Resolved r = run(text, options);
+  if (r.ok()) ADD_FAILURE() << "accepted: " << text;
+  const std::string m = r.messages();
+  const auto at = m.find(": error: ");
+  const auto begin = at == std::string::npos ? 0 : m.rfind('\n', at) + 1;
+  return m.substr(begin, m.find('\n', begin) - begin);
 }
 
 }  // namespace ndcomp::test

@@ -35,8 +35,11 @@ class Diagnostics {
   explicit Diagnostics(std::string file, std::size_t max_errors = 20)
       : file_(std::move(file)), max_errors_(max_errors) {}
 
-  void error(SourceLocation at, std::string message);
-  void warning(SourceLocation at, std::string message);
+  void error(SourceLocation at, std::string message) { error(file_, at, std::move(message)); }
+  void warning(SourceLocation at, std::string message) { warning(file_, at, std::move(message)); }
+  /// In another file than the one the collection is for (a subroutine file the program calls).
+  void error(const std::string& file, SourceLocation at, std::string message);
+  void warning(const std::string& file, SourceLocation at, std::string message);
 
   [[nodiscard]] std::size_t error_count() const { return errors_; }
   [[nodiscard]] bool has_errors() const { return errors_ > 0; }
@@ -45,7 +48,7 @@ class Diagnostics {
   [[nodiscard]] const std::vector<Diagnostic>& items() const { return items_; }
 
  private:
-  [[nodiscard]] bool seen(SourceLocation at, const std::string& message) const;
+  [[nodiscard]] bool seen(const std::string& file, SourceLocation at, const std::string& message) const;
 
   std::string file_;
   std::size_t max_errors_;

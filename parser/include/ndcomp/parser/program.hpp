@@ -44,8 +44,10 @@ enum class ExprOp : std::uint8_t {
 };
 
 /// Functions of `[ ]` expressions; trigonometry in degrees, as on the controller.
+/// EXISTS[#<name>] (LinuxCNC) is 1 where the named parameter is set, EXISTS[#n] where n is a
+/// parameter number of LinuxCNC's (1..5602); 0 elsewhere.
 enum class Function : std::uint8_t {
-  kAbs, kAcos, kAsin, kAtan, kCos, kExp, kFix, kFup, kLn, kRound, kSin, kSqrt, kTan
+  kAbs, kAcos, kAsin, kAtan, kCos, kExp, kFix, kFup, kLn, kRound, kSin, kSqrt, kTan, kExists
 };
 
 struct ExprNode {
@@ -95,6 +97,30 @@ enum BlockFlags : std::uint8_t {
   kHasComment = 4,
   kProgramLabel = 8,  ///< starts a program: `O1234` or `%1234`; the number is word 'O'
   kTrailer = 16,      ///< after the closing `%` of a tape: not part of the program
+  kControl = 32,      ///< a LinuxCNC o-word line (`o100 if [...]`): its Control in Program::controls
+  /// After the program's end (M2/M30 outside any o-word structure) up to the next program
+  /// label: text the controller never reads (LinuxCNC), kept byte for byte, not parsed.
+  kAfterEnd = 64,
+};
+
+/// The keyword of a LinuxCNC o-word line.
+enum class ControlKind : std::uint8_t {
+  kSub, kEndSub, kCall, kReturn,          // subroutines
+  kIf, kElseIf, kElse, kEndIf,            // conditionals
+  kWhile, kEndWhile, kDo, kRepeat, kEndRepeat, kBreak, kContinue,  // loops (`while` also ends a `do`)
+};
+
+/// One o-word line: `o<label> keyword [arg] [arg] ...`. Which lines belong together (an `if`
+/// and its `endif`) is the resolver's to find: it depends on the nesting, not on the line.
+struct Control {
+  std::uint32_t block = 0;       ///< index into Program::blocks
+  std::uint32_t offset = 0;      ///< byte offset of the `o`
+  std::uint32_t keyword = 0;     ///< byte offset of the keyword
+  std::uint32_t label = kNone;   ///< index into Program::labels; kNone for `o[expr]`
+  std::uint32_t label_expr = kNone;  ///< `o[expr] call`: the expression of the number
+  std::uint32_t first_arg = 0;   ///< into Program::control_args: the roots of the `[ ]` arguments
+  std::uint32_t arg_count = 0;
+  ControlKind kind = ControlKind::kSub;
 };
 
 /// One line of the source. `offset`/`length` span its text without the line terminator.
@@ -116,6 +142,11 @@ struct Program {
   std::vector<Assignment> assignments;
   std::vector<ExprNode> exprs;
   std::vector<std::string> names;  ///< named parameters, lower case without `<>`
+  std::vector<Control> controls;   ///< o-word lines in source order
+  std::vector<std::uint32_t> control_args;
+  /// o-word labels: a number as written without leading zeros ("100" for o0100), a name lower
+  /// case without spaces ("probe" for o<Probe>), as LinuxCNC matches them.
+  std::vector<std::string> labels;
 
   [[nodiscard]] std::string_view text(const Block& b) const {
     return std::string_view(source).substr(b.offset, b.length);

@@ -3,6 +3,7 @@
 /// subprograms) and produces its Toolpath.
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "ndcomp/core/diagnostic.hpp"
@@ -24,6 +25,12 @@ struct KinematicCode {
 /// tool-tip kinematics (kinstype 1), M429 identity kinematics (kinstype 0, the mode at start).
 inline const std::vector<KinematicCode> kLinuxCncKinematicCodes{{428, true}, {429, false}};
 
+/// One tool of a tool table: its number and its length offset along Z [mm].
+struct ToolEntry {
+  int number = 0;
+  double z_offset_mm = 0;
+};
+
 struct ResolveOptions {
   /// The M codes that switch RTCP on and off (later entries win for the same code).
   std::vector<KinematicCode> kinematic_codes = kLinuxCncKinematicCodes;
@@ -40,6 +47,14 @@ struct ResolveOptions {
   /// ... or by this fraction of the radius, whichever is larger.
   double arc_radius_tolerance_rel = 0.001;
   int max_subprogram_depth = 16;
+  /// o-word calls nested at most this deep (LinuxCNC: 10 call levels, the program's own one).
+  int max_oword_depth = 9;
+  /// Folders searched for the file `name.ngc` of an `o<name> call` that the program does not
+  /// define (LinuxCNC's SUBROUTINE_PATH), in order; then the program's own folder.
+  std::vector<std::string> subroutine_path;
+  /// The tool table G43 H reads (LinuxCNC's): the active offset shifts where G53, G28 and G30
+  /// moves end in the program's frame. Empty: every offset 0.
+  std::vector<ToolEntry> tool_table;
   /// Bound on executed blocks, against M98 loops that never end.
   std::size_t max_executed_blocks = 100'000'000;
   /// Bound on the moves a program may expand to (subprogram repeats, canned-cycle pecks): the

@@ -1,0 +1,38 @@
+#pragma once
+/// Which o-word lines of a program belong together (an `if`, its `elseif`s, `else` and `endif`;
+/// a loop and its end; a `sub` and its `endsub`), found once from their nesting before the
+/// program runs, so that running a control line is a jump, never a search.
+
+#include <cstdint>
+#include <vector>
+
+#include "ndcomp/core/diagnostic.hpp"
+#include "ndcomp/parser/program.hpp"
+
+namespace ndcomp::nc::detail {
+
+struct ControlLinks {
+  /// Per control (index as Program::controls):
+  ///   if, elseif, else: the next line of its chain (elseif, else or endif);
+  ///   while, do, repeat (the loop's first line): the loop's last line (endwhile, the `while`
+  ///   that closes a `do`, endrepeat), and that last line: the first;
+  ///   break, continue: the first line of the while or do loop they leave;
+  ///   sub: its endsub; endsub: its sub; return: the sub it is in, whatever its own label.
+  std::vector<std::uint32_t> partner;
+  /// if, elseif, else: the chain's endif. kNone elsewhere.
+  std::vector<std::uint32_t> endif;
+  /// A `while` that closes a `do` (not a loop's first line).
+  std::vector<bool> closes_do;
+  /// Program::labels index -> the control of its `sub`, kNone where none.
+  std::vector<std::uint32_t> sub_of_label;
+  /// Program::blocks index -> its control, kNone where the block is not an o-word line (empty
+  /// where the program has none).
+  std::vector<std::uint32_t> of_block;
+};
+
+/// Links the controls of `program`; a line that does not fit the nesting (an `endif` without
+/// its `if`, a `sub` inside a `sub`, a `break` outside a loop, a structure left open) is an
+/// error at that line.
+ControlLinks link_controls(const Program& program, Diagnostics& diagnostics);
+
+}  // namespace ndcomp::nc::detail
