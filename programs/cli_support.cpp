@@ -17,6 +17,9 @@ void ReadOptions::add_to(CLI::App& app) {
                "Integer coordinates (no decimal point) are least increments of 0.001 mm / "
                "0.0001 in / 0.001 deg, as on controllers set so");
   app.add_flag("--no-block-delete", no_block_delete, "Execute '/' blocks (block-delete switch off)");
+  app.add_flag("--g98-at-start", g98_at_start,
+               "Canned cycles return to the starting height (G98) until G99, as Fanuc and HNC-8 controllers start; "
+               "default: to R (G99) until G98, as LinuxCNC");
   app.add_option("--arc-tolerance", arc_tolerance_mm,
                  "Allowed difference of an arc's end and start radius [mm] (also 0.1 % of the "
                  "radius); default 0.0283 mm in G21 and 0.00283 in in G20, as LinuxCNC")
@@ -39,6 +42,7 @@ Expected<nc::ResolveOptions> ReadOptions::resolve_options() const {
   nc::ResolveOptions o;
   o.integer_unit = integer_units ? 0.001 : 1.0;
   o.block_delete = !no_block_delete;
+  o.g99_at_start = !g98_at_start;
   if (arc_tolerance_mm) {
     o.arc_radius_tolerance_mm = *arc_tolerance_mm;
     o.arc_radius_tolerance_inch = *arc_tolerance_mm / units::kMmPerInch;

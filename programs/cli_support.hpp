@@ -28,6 +28,7 @@ inline constexpr const char* kVersion = NDCOMP_VERSION;
 struct ReadOptions {
   bool integer_units = false;
   bool no_block_delete = false;
+  bool g98_at_start = false;
   std::optional<double> arc_tolerance_mm;  ///< replaces the G21 and G20 defaults
   std::size_t max_errors = 20;
   std::size_t max_moves = nc::ResolveOptions{}.max_moves;

@@ -4,8 +4,13 @@ set(NDCOMP_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/corpus" CACHE PATH "NC co
 
 # ACCEPTANCE: whole-chain runs (whole test pieces, every command on every input), labelled
 # `acceptance`: scripts/test.sh runs them in the Release build only, not again under ASan.
+# LOCK name: the tests never run side by side with another test holding the same lock.
 function(ndcomp_test name)
-  cmake_parse_arguments(ARG "ACCEPTANCE" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "ACCEPTANCE" "LOCK" "SOURCES;LIBS" ${ARGN})
+  set(lock)
+  if(ARG_LOCK)
+    set(lock RESOURCE_LOCK ${ARG_LOCK})
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main ndcomp_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
@@ -15,9 +20,9 @@ function(ndcomp_test name)
     NDCOMP_CORPUS_DIR="${NDCOMP_CORPUS_DIR}"
     NDCOMP_EXE="$<TARGET_FILE:ndcomp>")
   if(ARG_ACCEPTANCE)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS acceptance)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS acceptance ${lock})
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit ${lock})
   endif()
 endfunction()
 

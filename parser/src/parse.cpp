@@ -269,7 +269,7 @@ class Parser {
         first = false;
         continue;
       }
-      if (is_alpha(c)) {
+      if (is_alpha(c) || c == '@' || c == '^') {  // @ ^: LinuxCNC's polar distance and angle
         parse_word(block, first);
         first = false;
         continue;

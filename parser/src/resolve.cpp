@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <unordered_map>
+#include <tuple>
 #include <utility>
 
 #include "control_flow.hpp"
@@ -22,9 +23,9 @@ namespace {
 
 using units::kMmPerInch;
 
-constexpr int kLetters = 26;
+constexpr int kLetters = 28;  // A-Z, then LinuxCNC's polar words @ (distance) and ^ (angle)
 constexpr long long kMaxProgramNumber = 99999999;  // O / % numbers: eight digits
-int letter_index(char c) { return c - 'A'; }
+int letter_index(char c) { return c == '@' ? 26 : c == '^' ? 27 : c - 'A'; }
 
 // Modal groups of G codes (code10 = G number x 10: G43.4 -> 434).
 enum class Group {
@@ -56,7 +57,7 @@ GInfo classify_g(int code10) {
   switch (code10) {
     case 0: case 10: case 20: case 30: return {Group::kMotion};
     case 800: return {Group::kCannedCycle};  // Fanuc group 09: cancels a cycle, motion stays
-    case 40: case 90: case 100: case 280: case 300: case 530: case 920: case 921: case 922:
+    case 40: case 90: case 100: case 280: case 300: case 520: case 530: case 920: case 921: case 922:
     case 923: return {Group::kNonModal};
     case 170: case 180: case 190: return {Group::kPlane};
     case 200: case 210: return {Group::kUnits};
@@ -86,14 +87,11 @@ GInfo classify_g(int code10) {
                                                         "supported"};
     case 70: return {{}, "G07 (lathe diameter mode / cylindrical interpolation) is not "
                          "supported"};
-    case 520: return {{}, "local coordinate system G52 is not supported; use G92 or G54-G59"};
     default: break;
   }
   switch (code10) {
-    case 730: case 810: case 820: case 830: case 850: case 860: case 890:
+    case 730: case 740: case 810: case 820: case 830: case 840: case 850: case 860: case 890:
       return {Group::kCannedCycle};
-    case 740: case 840: return {{}, "tapping cycles G74/G84 are not supported (spindle-synchronised "
-                                    "feed); expand them in CAM"};
     case 760: case 870: case 880: return {{}, "boring cycles G76/G87/G88 are not supported; expand "
                                               "them in CAM"};
     default: break;
@@ -209,6 +207,7 @@ class Resolver {
  public:
   Resolver(const Program& p, const ResolveOptions& o) : o_(o), d_(p.file, o.max_errors) {
     work_offsets_.resize(7);
+    retract_to_r_ = o.g99_at_start;
     add_source(p, nullptr);
     p_ = &p;
     set_named("_value", 0);  // read before any call: 0, as LinuxCNC
@@ -776,8 +775,8 @@ class Resolver {
       case Predefined::kCurrentTool: return tool_;
       case Predefined::kSelectedTool: return next_tool_;
       case Predefined::kToolOffset: return tool_length_ != ToolLength::kOff;
-      case Predefined::kRetractRPlane: return !retract_to_r_;  // G98, as LinuxCNC 2.9 answers
-      case Predefined::kRetractOldZ: return retract_to_r_;
+      case Predefined::kRetractRPlane: return retract_to_r_;  // G99 (LinuxCNC's manual swaps the two)
+      case Predefined::kRetractOldZ: return !retract_to_r_;
     }
     return std::nullopt;
   }
@@ -942,6 +941,7 @@ class Resolver {
       next_tool_ = static_cast<int>(whole('T', 0, 99999, "tool number"));
     }
     bool stops = false;
+    if (const auto& m = m_group(MGroup::kSpindle); m && m->code != 19) spindle_ = m->code;
     if (m_group(MGroup::kToolChange)) {
       tool_ = next_tool_;
       stops = true;
@@ -1015,8 +1015,13 @@ class Resolver {
       cancel_cycle();
     }
     if (const auto& g = group(Group::kCannedCycle)) {
-      if (g->code == 800) cancel_cycle();
-      else cycle_ = g->code;
+      if (g->code == 800) {
+        cancel_cycle();
+      } else {
+        // Another cycle needs its own R, bottom and Q (LinuxCNC); the run's start height stays.
+        if (cycle_ != 0 && cycle_ != g->code) cycle_r_.reset(), cycle_bottom_.reset(), cycle_q_.reset();
+        cycle_ = g->code;
+      }
     }
     if (const auto& g = group(Group::kReturnMode)) retract_to_r_ = g->code == 990;
 
@@ -1124,6 +1129,14 @@ class Resolver {
         if (n == work_offset_) reframe(machine);
         return;
       }
+      case 520: {  // a local offset from the work offset, shared with G92 (as LinuxCNC)
+        const AxisVector machine = to_machine(pos_);
+        for (int i = 0; i < kAxisCount; ++i) {
+          if (named[i]) g92_[i] = given[i];
+        }
+        reframe(machine);
+        return;
+      }
       case 920: {
         if (!any) throw BlockError{g.offset, "G92 needs axis words"};
         const AxisVector machine = to_machine(pos_);
@@ -1173,6 +1186,11 @@ class Resolver {
       const double v = axis_word(i);
       target[i] = g53 ? v - o[i] - (i == kZ ? tool_offset_z_ : 0.0) : incremental_ ? pos_[i] + v : v;
     }
+    if (const auto xy = polar_xy(pos_)) {
+      if (g53) throw BlockError{g_offset(530), "G53 with polar words @ ^"};
+      std::tie(target[kX], target[kY]) = *xy;
+      tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << kX) | (1u << kY));
+    }
     if (g53 && motion_ != 0 && motion_ != 10) {
       throw BlockError{g_offset(530), "G53 works with G00 or G01 only"};
     }
@@ -1211,8 +1229,7 @@ class Resolver {
     cycle_start_height_.reset();
     cycle_r_.reset();
     cycle_bottom_.reset();
-    cycle_q_.reset();
-    cycle_dwell_s_.reset();
+    cycle_q_.reset();  // P stays, even over G80: LinuxCNC dwells a later cycle by it
   }
 
   /// One cycle block: a rise to R when below it, then per repeat (L): position in the plane at
@@ -1246,6 +1263,15 @@ class Resolver {
     if (pecks && (!cycle_q_ || *cycle_q_ <= 0)) {
       throw BlockError{at, fmt::format("{} needs a positive peck depth Q", name)};
     }
+    if ((cycle_ == 840 || cycle_ == 740) && plane_ != Plane::kXY) {
+      throw BlockError{at, fmt::format("{} in {}: LinuxCNC 2.9 feeds a tap there along another axis than the "
+                                       "drilling axis; tapping is supported in G17", name, plane_name())};
+    }
+    // A tap turns one way only: cutting with the spindle the other way breaks it (LinuxCNC refuses).
+    if ((cycle_ == 840 && spindle_ != 3) || (cycle_ == 740 && spindle_ != 4)) {
+      throw BlockError{at, fmt::format("{} with the spindle not turning {} ({})", name,
+                                       cycle_ == 840 ? "clockwise" : "counterclockwise", cycle_ == 840 ? "M3" : "M4")};
+    }
     const bool dwells = cycle_ == 820 || cycle_ == 860 || cycle_ == 890;
     if (dwells && (!cycle_dwell_s_ || *cycle_dwell_s_ < 0)) {
       throw BlockError{at, fmt::format("{} needs the dwell time P [s]", name)};
@@ -1270,16 +1296,22 @@ class Resolver {
     if (*cycle_start_height_ < r) push_rapid(b, along(r));  // in every block of the run, as LinuxCNC
     const double clear = retract_to_r_ ? r : std::max(*cycle_start_height_, r);
     for (int k = 0; k < repeats; ++k) {
-      // Position in the plane at the current height, then down to R.
+      // Position in the plane, rising to the clearance height in the same rapid where below it (as
+      // LinuxCNC), then down to R.
       AxisVector hole = pos_;
+      hole[d] = std::max(pos_[d], clear);
       for (int axis : {pa.first, pa.second}) {
         const char c = kAxisLetters[axis];
         if (!w_.has(c)) continue;
         tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << axis));
         hole[axis] = incremental_ ? pos_[axis] + axis_word(axis) : axis_word(axis);
       }
+      if (const auto xy = polar_xy(pos_)) {
+        std::tie(hole[kX], hole[kY]) = *xy;
+        tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << kX) | (1u << kY));
+      }
       push_rapid(b, hole);
-      if (pos_[d] != r) push_rapid(b, along(r));
+      if (pos_[d] > r) push_rapid(b, along(r));
       drill(b, r, bottom, clear, along);
     }
   }
@@ -1309,6 +1341,13 @@ class Resolver {
         feed_to(bottom);
         push_dwell(b, *cycle_dwell_s_);
         rapid_to(clear);
+        return;
+      case 740: case 840:
+        // Tapping as LinuxCNC runs it: feed in, reverse the spindle, dwell (P, else 0), feed out to the
+        // clearance height; the machine keeps the feed in step with the spindle.
+        feed_to(bottom);
+        push_dwell(b, cycle_dwell_s_.value_or(0.0));
+        feed_to(clear);
         return;
       case 850: case 890:
         feed_to(bottom);
@@ -1446,9 +1485,25 @@ class Resolver {
   double ijk(char c) const { return linear_word(c); }
 
   std::uint32_t axis_mask() const {
-    std::uint32_t m = 0;
+    std::uint32_t m = (1u << letter_index('@')) | (1u << letter_index('^'));
     for (char c : kAxisLetters) m |= 1u << letter_index(c);
     return m;
+  }
+
+  /// X and Y of a block's polar words (LinuxCNC, G17 only): @ the distance from the work origin,
+  /// ^ the angle from +X [deg]; a missing one keeps the current point's; in G91 both add to the
+  /// current point's. Nothing where the block has neither.
+  std::optional<std::pair<double, double>> polar_xy(const AxisVector& from) const {
+    if (!w_.has('@') && !w_.has('^')) return std::nullopt;
+    const char word = w_.has('@') ? '@' : '^';
+    if (w_.has('X') || w_.has('Y')) {
+      throw BlockError{w_.at(word), "polar words @ ^ and X or Y in one block"};
+    }
+    if (plane_ != Plane::kXY) throw BlockError{w_.at(word), fmt::format("polar words @ ^ in {}: only in G17", plane_name())};
+    const double r0 = std::hypot(from[kX], from[kY]), a0 = std::atan2(from[kY], from[kX]);
+    const double r = w_.has('@') ? linear_word('@') + (incremental_ ? r0 : 0.0) : r0;
+    const double a = w_.has('^') ? units::deg_to_rad(w_['^']) + (incremental_ ? a0 : 0.0) : a0;
+    return std::pair{r * std::cos(a), r * std::sin(a)};
   }
 
   std::uint32_t first_axis_offset() const {
@@ -1575,7 +1630,7 @@ class Resolver {
   double angular_feed_ = 0;  // the same F as deg/s (G94)
   int motion_ = 0;
   int cycle_ = 0;  // active canned cycle (G code x 10), 0 for none
-  bool retract_to_r_ = false;  // G99
+  bool retract_to_r_ = true;  // G99; set from ResolveOptions::g99_at_start
   std::optional<double> cycle_r_, cycle_bottom_, cycle_q_, cycle_dwell_s_;  // [mm], [s]
   std::optional<double> cycle_start_height_;  // [mm] before the run of cycles
   ToolLength tool_length_ = ToolLength::kOff;  // G43 G43.4 G49
@@ -1587,6 +1642,7 @@ class Resolver {
     return found;
   }
   int length_offset_ = 0;
+  int spindle_ = 5;  // M3 clockwise, M4 counterclockwise, M5 stopped
   double tool_offset_z_ = 0;  // [mm] of the active G43, from the tool table
   int tool_ = 0;
   int next_tool_ = 0;

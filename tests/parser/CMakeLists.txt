@@ -2,8 +2,9 @@ ndcomp_test(parser_test
   SOURCES parse_test.cpp resolve_test.cpp arc_test.cpp bad_input_test.cpp corpus_test.cpp
           linuxcnc_oracle_test.cpp oword_test.cpp
   LIBS ndcomp::parser fmt::fmt)
-# LinuxCNC's rs274 on every corpus program: a process per program, the acceptance tier.
-ndcomp_test(rs274_oracle_test ACCEPTANCE
+# LinuxCNC's rs274 on every corpus program: a process per program, the acceptance tier; two
+# rs274 side by side crash (SIGBUS), so its tests run one at a time.
+ndcomp_test(rs274_oracle_test ACCEPTANCE LOCK rs274
   SOURCES rs274_oracle_test.cpp
   LIBS ndcomp::parser fmt::fmt)
 # Without the corpus its tests are skipped, saying where to point NDCOMP_CORPUS.

@@ -194,7 +194,7 @@ TEST(Resolve, UnsupportedCodesAreRefusedByName) {
   EXPECT_EQ(first_error("G41 D1 G1 X1 F1\n"),
             "test.nc:1:1: error: G41: cutter radius compensation G41/G42 is not supported; "
             "program the tool centre path");
-  EXPECT_NE(first_error("G84 Z-1 R1 F10\n").find("tapping cycles"), std::string::npos);
+  EXPECT_NE(first_error("G87 Z-1 R1 F10\n").find("boring cycles"), std::string::npos);
   EXPECT_NE(first_error("G68.2 X0 Y0 Z0 I0 J45 K0\n").find("tilted working plane"), std::string::npos);
   EXPECT_EQ(first_error("G1 U1 F1\n"),
             "test.nc:1:4: error: U axis words are not supported (ndcomp machines have X Y Z A B C)");
@@ -228,16 +228,24 @@ TEST(Resolve, CannedCycleG99InG18DrillsAlongY) {
 
 TEST(Resolve, CannedCycleIncrementalRepeatsAndDwell) {
   // G91: R from the current height (10 - 4 = 6), bottom from R (6 - 3 = 3); L3 holes 10 mm apart.
-  const auto r = good("G0 X0 Z10\nG91 G82 X10 R-4 Z-3 P0.5 L3 F100\nG90 G80\n");
+  const auto r = good("G0 X0 Z10\nG91 G98 G82 X10 R-4 Z-3 P0.5 L3 F100\nG90 G80\n");
   EXPECT_EQ(trace(r, kZ), "R10 R10 R6 L3 D3 R10 R10 R6 L3 D3 R10 R10 R6 L3 D3 R10 ");
   EXPECT_NEAR(r.tp().moves.back().end[kX], 30, kTol);
   EXPECT_DOUBLE_EQ(r.tp().moves[4].feed, 0.5);
 }
 
 TEST(Resolve, MotionCodeCancelsTheCycle) {
-  const auto r = good("G0 Z10\nG81 X1 Z-1 R2 F100\nG0 X5\n");
+  const auto r = good("G0 Z10\nG98 G81 X1 Z-1 R2 F100\nG0 X5\n");
   EXPECT_EQ(r.tp().moves.back().kind, MoveKind::kRapid);
   EXPECT_NEAR(r.tp().moves.back().end[kZ], 10, kTol);  // a plain rapid, no drilling
+}
+
+TEST(Resolve, CyclesReturnToRUntilG98AsLinuxCncStarts) {
+  const std::string program = "G0 Z10\nG81 X1 Z-1 R2 F100\n";
+  EXPECT_NEAR(good(program).tp().moves.back().end[kZ], 2, kTol);
+  ResolveOptions fanuc;
+  fanuc.g99_at_start = false;  // Fanuc and HNC-8 start in G98
+  EXPECT_NEAR(good(program, fanuc).tp().moves.back().end[kZ], 10, kTol);
 }
 
 TEST(Resolve, ExactStopFlagsAndPerRevolutionFeed) {

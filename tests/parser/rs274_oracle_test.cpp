@@ -209,7 +209,7 @@ TEST(Rs274Oracle, CorpusProgramsAgreeWhereBothAccept) {
   for (const auto& [why, n] : reasons) std::cout << fmt::format("[ rs274    ]   {:4} {}\n", n, why);
   EXPECT_GT(runs, 400u);
   // Measured 2026-12-17: see the README's oracle figures; more refusals is a regression.
-  EXPECT_LE(refused, runs / 9);
+  EXPECT_LE(refused, runs / 10);  // the bound: at most 10 % of what rs274 runs
 }
 
 }  // namespace

@@ -68,7 +68,7 @@ struct Word {
   double value = 0;            ///< the literal, or the expression index when computed
   std::uint32_t offset = 0;    ///< byte offset of the letter in the source
   std::uint16_t length = 0;    ///< bytes from the letter to the end of the value
-  char letter = 0;             ///< upper case
+  char letter = 0;             ///< upper case; '@' '^' LinuxCNC's polar words
   std::uint8_t flags = 0;      ///< kComputed, kDecimalPoint
 
   static constexpr std::uint8_t kComputed = 1;

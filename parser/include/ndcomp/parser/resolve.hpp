@@ -37,6 +37,9 @@ struct ResolveOptions {
   /// An integer coordinate (no decimal point) is this many mm (inch under G20): 1 for
   /// controllers that read mm, 0.001 for those that read least increments (`--integer-units`).
   double integer_unit = 1.0;
+  /// Canned cycles return to R (G99) until the program says G98, as LinuxCNC starts; false: to
+  /// the starting height (G98), as Fanuc and HNC-8 controllers start (`--g98-at-start`).
+  bool g99_at_start = true;
   /// Skip `/` blocks (block-delete switch on), as LinuxCNC and most controllers default.
   bool block_delete = true;
   /// An arc's end radius may differ from its start radius by this much [mm] in G21 (the arc is
