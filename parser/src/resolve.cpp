@@ -66,7 +66,8 @@ GInfo classify_g(int code10) {
       return {{}, "cutter radius compensation G41/G42 is not supported; program the tool centre path"};
     case 430: case 434: case 490: return {Group::kToolLength};
     case 440: return {{}, "negative tool length offset G44 is not supported; use G43"};
-    case 540: case 550: case 560: case 570: case 580: case 590: case 541: return {Group::kWorkOffset};
+    case 540: case 550: case 560: case 570: case 580: case 590: case 591: case 592: case 593: case 541:
+      return {Group::kWorkOffset};
     case 610: case 611: case 640: return {Group::kPathControl};
     case 690: return {Group::kRotation};
     case 682: case 683: case 684: return {{}, "tilted working plane G68.2/G68.3/G68.4 is not "
@@ -991,7 +992,8 @@ class Resolver {
       tool_offset_z_ = offset;
     }
     if (const auto& g = group(Group::kWorkOffset)) {
-      int index = g->code / 10 - 53;  // G54 -> 1
+      // G54 -> 1 ... G59 -> 6; G59.1-G59.3 -> 7-9, LinuxCNC's G10 L2 P7-P9 (where Fanuc's G54.1 P1-P3 are)
+      int index = g->code % 10 != 0 && g->code != 541 ? 6 + g->code % 10 : g->code / 10 - 53;
       if (g->code == 541) {
         use('P');
         if (!w_.has('P')) throw BlockError{g->offset, "G54.1 needs P1, P2, ... (the additional work offset)"};
@@ -1318,9 +1320,9 @@ class Resolver {
 
   template <typename Along>
   void drill(const Block& b, double r, double bottom, double clear, Along along) {
-    // The cycles as LinuxCNC and Fanuc run them: G81 drill, G82 drill and dwell, G73 chip
-    // breaking, G83 peck (out to the clearance height between pecks), G85 bore (feed out),
-    // G86 bore and dwell (rapid out), G89 bore, dwell, feed out.
+    // The cycles as LinuxCNC 2.9 runs them: G81 drill, G82 drill and dwell, G73 chip breaking,
+    // G83 peck (out to R between pecks), G85 bore (feed out to R, then rapid), G86 bore and dwell
+    // (rapid out), G89 bore, dwell, feed out to the clearance height.
     // Retraction of G73 and approach clearance of G83 (LinuxCNC: 0.010 in, = 0.254 mm).
     constexpr double kPeckClearanceMm = 0.254;
     auto feed_to = [&](double h) { push_move(b, MoveKind::kLinear, along(h)); };
@@ -1330,7 +1332,7 @@ class Resolver {
       case 830:
         for (double depth = r - *cycle_q_; depth > bottom; depth -= *cycle_q_) {
           feed_to(depth);
-          if (cycle_ == 830) rapid_to(clear);  // G83 clears chips; G73 only breaks them
+          if (cycle_ == 830) rapid_to(r);  // G83 clears chips at R (LinuxCNC); G73 only breaks them
           rapid_to(depth + kPeckClearanceMm);
         }
         feed_to(bottom);
@@ -1349,9 +1351,14 @@ class Resolver {
         push_dwell(b, cycle_dwell_s_.value_or(0.0));
         feed_to(clear);
         return;
-      case 850: case 890:
+      case 850:  // feed out to R, then rapid to the clearance height, of length 0 under G99 (LinuxCNC)
         feed_to(bottom);
-        if (cycle_ == 890) push_dwell(b, *cycle_dwell_s_);
+        feed_to(r);
+        rapid_to(clear);
+        return;
+      case 890:  // feed out all the way (LinuxCNC 2.9)
+        feed_to(bottom);
+        push_dwell(b, *cycle_dwell_s_);
         feed_to(clear);
         return;
       default: return;

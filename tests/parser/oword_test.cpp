@@ -218,3 +218,49 @@ TEST(ToolTable, G43OffsetMovesWhereG53G28AndG30End) {
 
 }  // namespace
 }  // namespace ndcomp::nc
+
+namespace ndcomp::nc {
+namespace {
+
+std::string z_trace(const test::Resolved& r) {
+  std::string s;
+  for (const Move& m : r.tp().moves) {
+    s += fmt::format("{}{:g} ", m.kind == MoveKind::kRapid ? 'R' : m.kind == MoveKind::kDwell ? 'D' : 'L', m.end[kZ]);
+  }
+  return s;
+}
+
+TEST(Dialect, PolarWordsLocalOffsetsAndTapping) {
+  // @ ^ from the work origin; in G91 both add to the current point's (radius 5 at 90 deg -> 7).
+  const auto p = test::good("G0 X1 Y1\nG1 @5 ^90 F60\nG91 G1 @2\nG90 G1 ^0\n");
+  EXPECT_NEAR(p.tp().moves[1].end[kX], 0, 1e-9);
+  EXPECT_NEAR(p.tp().moves[1].end[kY], 5, 1e-9);
+  EXPECT_NEAR(p.tp().moves[2].end[kY], 7, 1e-9);
+  EXPECT_NEAR(p.tp().moves[3].end[kX], 7, 1e-9);
+  EXPECT_EQ(test::first_error("G1 X1 @2 F60\n"), "test.nc:1:7: error: polar words @ ^ and X or Y in one block");
+  EXPECT_EQ(test::first_error("G18 G1 @2 F60\n"), "test.nc:1:8: error: polar words @ ^ in G18 ZX: only in G17");
+  // G52 shifts the frame from the work offset; G92.1 cancels it with G92.
+  const auto l = test::good("G0 X1\nG52 X10 Y5\nG0 X0 Y0\nG92.1\nG0 X1\n");
+  EXPECT_NEAR(l.tp().frames[l.tp().moves[1].frame].origin[kX], 10, 1e-9);
+  EXPECT_NEAR(l.tp().moves[2].end[kY], 5, 1e-9);  // still at machine Y5, now read without G52
+  // G84: feed in, dwell, feed out to the clearance height; the spindle must turn M3.
+  EXPECT_EQ(z_trace(test::good("G0 Z5\nM3 S100\nG98 G84 X1 Z-3 R1 F100\n")), "R5 R5 R1 L-3 D-3 L5 ");
+  EXPECT_EQ(test::first_error("G0 Z5\nG84 X1 Z-3 R1 F100\n"),
+            "test.nc:2:1: error: G84 with the spindle not turning clockwise (M3)");
+}
+
+TEST(Dialect, PeckAndBoringCyclesRetractAsLinuxCnc) {
+  // G83 pecks out to R (2), the last retract to the G98 height (10); G85 feeds out to R, then rapids.
+  EXPECT_EQ(z_trace(test::good("G0 Z10\nG98 G83 X1 R2 Z-3 Q1.5 F100\n")),
+            "R10 R10 R2 L0.5 R2 R0.754 L-1 R2 R-0.746 L-2.5 R2 R-2.246 L-3 R10 ");
+  EXPECT_EQ(z_trace(test::good("G0 Z10\nG98 G85 X1 R2 Z-1 F100\n")), "R10 R10 R2 L-1 L2 R10 ");
+  EXPECT_EQ(z_trace(test::good("G0 Z10\nG99 G85 X1 R2 Z-1 F100\n")), "R10 R10 R2 L-1 L2 R2 ");
+  EXPECT_EQ(z_trace(test::good("G0 Z10\nG98 G89 X1 R2 Z-1 P1 F100\n")), "R10 R10 R2 L-1 D-1 L10 ");
+  // G59.1-G59.3 are LinuxCNC's work offsets 7-9 (G10 L2 P7-P9).
+  const auto w = test::good("G10 L2 P8 X100\nG59.2 G0 X0\n");
+  EXPECT_NEAR(w.tp().frames[w.tp().moves[0].frame].origin[kX], 100, 1e-9);
+  EXPECT_EQ(w.tp().frames[w.tp().moves[0].frame].work_offset, 8);
+}
+
+}  // namespace
+}  // namespace ndcomp::nc

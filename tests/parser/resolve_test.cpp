@@ -211,10 +211,10 @@ std::string trace(const test::Resolved& r, int axis) {
   return out;
 }
 
-TEST(Resolve, CannedCycleG83PecksOutToTheClearanceHeight) {
-  // Start Z10, R2, bottom -5, Q2.5: pecks at -0.5 and -3, then the bottom; G98 clears to 10.
+TEST(Resolve, CannedCycleG83PecksOutToR) {
+  // Start Z10, R2, bottom -5, Q2.5: pecks at -0.5 and -3 out to R, then the bottom; G98 clears to 10.
   const auto r = good("G0 X0 Y0 Z10\nG98 G83 X5 Y5 Z-5 R2 Q2.5 F100\nG80\n");
-  EXPECT_EQ(trace(r, kZ), "R10 R10 R2 L-0.5 R10 R-0.246 L-3 R10 R-2.746 L-5 R10 ");
+  EXPECT_EQ(trace(r, kZ), "R10 R10 R2 L-0.5 R2 R-0.246 L-3 R2 R-2.746 L-5 R10 ");
   EXPECT_NEAR(r.tp().moves[1].end[kX], 5, kTol);
 }
 
