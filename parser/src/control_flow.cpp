@@ -185,10 +185,7 @@ class Linker {
                        line(open_.back().control));
   }
 
-  std::string label(std::uint32_t i) const {
-    const std::string& l = p_.labels[p_.controls[i].label];
-    return l.front() >= '0' && l.front() <= '9' ? l : "<" + l + ">";
-  }
+  std::string label(std::uint32_t i) const { return written_label(p_.labels[p_.controls[i].label]); }
   std::string name(std::uint32_t i) const {
     return fmt::format("o{} {}", label(i), keyword(p_.controls[i].kind));
   }

@@ -4,6 +4,7 @@
 /// program runs, so that running a control line is a jump, never a search.
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "ndcomp/core/diagnostic.hpp"
@@ -29,6 +30,11 @@ struct ControlLinks {
   /// where the program has none).
   std::vector<std::uint32_t> of_block;
 };
+
+/// A label as the program writes it: `100` for a number, `<name>` for a name.
+inline std::string written_label(const std::string& label) {
+  return label.front() >= '0' && label.front() <= '9' ? label : "<" + label + ">";
+}
 
 /// Links the controls of `program`; a line that does not fit the nesting (an `endif` without
 /// its `if`, a `sub` inside a `sub`, a `break` outside a loop, a structure left open) is an

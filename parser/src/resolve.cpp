@@ -436,8 +436,7 @@ class Resolver {
 
   std::string control_name(std::uint32_t source, std::uint32_t control) const {
     const Program& p = *sources_[source].program;
-    const std::string& l = p.labels[p.controls[control].label];
-    return fmt::format("o{} sub", l.front() >= '0' && l.front() <= '9' ? l : "<" + l + ">");
+    return fmt::format("o{} sub", detail::written_label(p.labels[p.controls[control].label]));
   }
 
   /// Runs one o-word line: sets pc_ to the block that runs next.
@@ -522,9 +521,7 @@ class Resolver {
       label = fmt::format("{}", static_cast<long long>(v));
     }
     const auto [source, sub] = find_sub(c, label);
-    std::size_t depth = 0;
-    for (const CallFrame& f : stack_) depth += f.oword;
-    if (depth >= static_cast<std::size_t>(o_.max_oword_depth)) {
+    if (oword_depth() >= o_.max_oword_depth) {
       throw BlockError{c.offset, fmt::format("o-word calls nested deeper than {} (LinuxCNC's limit; recursion "
                                              "that does not end?)", o_.max_oword_depth)};
     }
@@ -594,7 +591,7 @@ class Resolver {
     for (std::uint32_t s = 0; s < sources_.size(); ++s) {
       if (const auto sub = defined_in(s)) return {s, *sub};
     }
-    const std::string name = label.front() >= '0' && label.front() <= '9' ? label : "<" + label + ">";
+    const std::string name = detail::written_label(label);
     std::vector<std::filesystem::path> dirs(o_.subroutine_path.begin(), o_.subroutine_path.end());
     dirs.push_back(std::filesystem::path(main().file).parent_path());
     for (const auto& dir : dirs) {
@@ -614,19 +611,22 @@ class Resolver {
   std::uint32_t load(const Control& c, const std::string& file) {
     Expected<std::string> text = read_file(file);
     if (!text) throw BlockError{c.offset, text.error()};
-    auto program = std::make_unique<Program>();
     ParseResult parsed = parse(file, std::move(*text));
     for (const Diagnostic& d : parsed.diagnostics) {
       if (d.severity == Severity::kError) d_.error(d.file, d.location, d.message);
       else d_.warning(d.file, d.location, d.message);
     }
     if (!parsed.ok()) throw BlockError{c.offset, fmt::format("subroutine file {} has errors", file)};
-    *program = std::move(parsed.program);
+    auto program = std::make_unique<Program>(std::move(parsed.program));
     const std::size_t errors = d_.error_count();
     const Program& ref = *program;
     add_source(ref, std::move(program));
     if (d_.error_count() > errors) throw BlockError{c.offset, fmt::format("subroutine file {} has errors", file)};
     return static_cast<std::uint32_t>(sources_.size() - 1);
+  }
+
+  int oword_depth() const {
+    return static_cast<int>(std::count_if(stack_.begin(), stack_.end(), [](const CallFrame& f) { return f.oword; }));
   }
 
   void switch_to(std::uint32_t source) {
@@ -639,6 +639,8 @@ class Resolver {
     named_[id] = value;
     named_set_[id] = true;
   }
+  /// The id of a `#<name>` node of the running file.
+  std::uint32_t named_of(const ExprNode& e) const { return sources_[src_].name_ids[e.name]; }
   bool is_global(std::uint32_t id) const { return named_kind_[id] != Predefined::kLocal; }
 
   enum class Flow { kNext, kEnd, kCall, kReturn };
@@ -650,7 +652,7 @@ class Resolver {
       case ExprOp::kNumber: return e.number;
       case ExprOp::kParameter: return read_parameter(parameter_number(e));
       case ExprOp::kNamed: {
-        const std::uint32_t id = sources_[src_].name_ids[e.name];
+        const std::uint32_t id = named_of(e);
         if (named_set_[id]) return named_[id];
         if (const auto v = predefined_value(named_kind_[id])) return *v;
         throw BlockError{e.offset, fmt::format("named parameter #<{}> is used before it is set{}", p_->names[e.name],
@@ -665,7 +667,7 @@ class Resolver {
             const double n = eval(parameter.lhs);
             return n >= 1 && n <= kLinuxCncParameters && n == std::floor(n) ? 1.0 : 0.0;
           }
-          const std::uint32_t id = sources_[src_].name_ids[parameter.name];
+          const std::uint32_t id = named_of(parameter);
           return named_set_[id] || predefined_value(named_kind_[id]) ? 1.0 : 0.0;
         }
         return apply(e, eval(e.lhs));
@@ -755,8 +757,7 @@ class Resolver {
       case Predefined::kAbsA: case Predefined::kAbsB: case Predefined::kAbsC:
         return in_file_units(to_machine(pos_), static_cast<int>(kind) - static_cast<int>(Predefined::kAbsX));
       case Predefined::kLine: return p_->blocks[pc_].line;
-      case Predefined::kCallLevel:
-        return static_cast<double>(std::count_if(stack_.begin(), stack_.end(), [](const CallFrame& f) { return f.oword; }));
+      case Predefined::kCallLevel: return oword_depth();
       case Predefined::kTask: return 0;
       case Predefined::kCoordSystem: return work_offset_ <= 6 ? 530 + 10 * work_offset_ : 584 + work_offset_;
       case Predefined::kMotionMode: return cycle_ != 0 ? cycle_ : motion_;
@@ -806,7 +807,7 @@ class Resolver {
         // A named parameter exists (as 0) once its assignment is read: `#<n> = [#<n> + 1]`
         // counts from 0, as LinuxCNC reads it.
         if (const ExprNode& t = p_->exprs[a.target]; t.op == ExprOp::kNamed) {
-          const std::uint32_t id = sources_[src_].name_ids[t.name];
+          const std::uint32_t id = named_of(t);
           if (!named_set_[id] && !predefined_value(named_kind_[id])) named_[id] = 0, named_set_[id] = true;
         }
         w_.assignments.emplace_back(a.target, eval(a.value));
@@ -904,7 +905,7 @@ class Resolver {
     for (const auto& [target, value] : w_.assignments) {
       const ExprNode& t = p_->exprs[target];
       if (t.op == ExprOp::kNamed) {
-        const std::uint32_t id = sources_[src_].name_ids[t.name];
+        const std::uint32_t id = named_of(t);
         if (predefined_value(named_kind_[id])) {
           throw BlockError{t.offset, fmt::format("#<{}> is a read-only parameter of the controller", p_->names[t.name])};
         }

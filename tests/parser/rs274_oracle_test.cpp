@@ -121,13 +121,9 @@ std::string compare_moves(const nc::Toolpath& tp, const std::vector<CanonMove>& 
   return {};
 }
 
-Comparison compare(const fs::path& program, const fs::path& scratch) {
+Comparison compare(const fs::path& program, const fs::path& scratch, const nc::ResolveOptions& options) {
   const Rs274Run theirs = run_rs274(program, scratch);
   if (!theirs.ok) return {Comparison::Outcome::kRs274Refuses, {}};
-  // rs274 without an INI reads its tool table in inch; ndcomp reads the same table so.
-  const fs::path table = test::data_dir() / "rs274" / "tool.tbl";
-  nc::ResolveOptions options;
-  options.tool_table = nc::read_tool_table(table.string(), test::slurp(table), 25.4).value();
   const test::Resolved ours = test::run(test::slurp(program), options, program.string());
   if (!ours.ok()) return {Comparison::Outcome::kNdcompRefuses, ours.messages()};
   const std::string why = compare_moves(ours.tp(), theirs.moves);
@@ -138,8 +134,12 @@ Comparison compare(const fs::path& program, const fs::path& scratch) {
 std::vector<Comparison> compare_all(const std::vector<fs::path>& programs) {
   const fs::path scratch = fs::temp_directory_path() / fmt::format("ndcomp-rs274-{}", ::getpid());
   fs::create_directories(scratch);
+  // rs274 without an INI reads its tool table in inch; ndcomp reads the same table so.
+  const fs::path table = test::data_dir() / "rs274" / "tool.tbl";
+  nc::ResolveOptions options;
+  options.tool_table = nc::read_tool_table(table.string(), test::slurp(table), 25.4).value();
   std::vector<Comparison> results;
-  for (const fs::path& program : programs) results.push_back(compare(program, scratch));
+  for (const fs::path& program : programs) results.push_back(compare(program, scratch, options));
   fs::remove_all(scratch);
   return results;
 }
