@@ -151,13 +151,6 @@ struct ErrorProfile {
   }
 };
 
-bool unsupported_units(const nc::Program& program) {
-  for (const nc::Word& w : program.words) {
-    if (w.letter == 'G' && (w.value == 20 || w.value == 91)) return true;
-  }
-  return false;
-}
-
 /// Whether the program names axis a anywhere: the corrected program writes no other letter (a
 /// 3-axis program is corrected with X Y Z alone).
 bool programmed_axis(const nc::Toolpath& tp, int a) { return (tp.axes_used >> a & 1) != 0; }
@@ -200,11 +193,23 @@ std::vector<std::pair<double, double>> stretches(const est::IdealPath& ideal, co
 
 constexpr std::size_t kNoMove = static_cast<std::size_t>(-1);
 
-/// Whether move j can take words of its own: the one move of its block, a line or a rapid (an
-/// arc's start would leave its circle; a block of several moves has one text for all).
-bool writable(const nc::Toolpath& tp, const std::vector<std::uint32_t>& moves_of_block, std::size_t j) {
-  const nc::Move& mv = tp.moves[j];
-  return moves_of_block[mv.block] == 1 && (mv.kind == nc::MoveKind::kLinear || mv.kind == nc::MoveKind::kRapid);
+/// Which moves can take words of their own: the one move of its block, a line or a rapid (an
+/// arc's start would leave its circle; a block of several moves has one text for all), not in
+/// polar words (LinuxCNC takes no X or Y beside @ and ^), and under G91 only where it starts at
+/// the end of the move before in the same work frame (its increments count from there).
+std::vector<std::uint8_t> writable_moves(const nc::Program& program, const nc::Toolpath& tp) {
+  std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
+  for (const nc::Move& mv : tp.moves) ++moves_of_block[mv.block];
+  std::vector<std::uint8_t> out(tp.moves.size(), 0);
+  for (std::size_t j = 0; j < tp.moves.size(); ++j) {
+    const nc::Move& mv = tp.moves[j];
+    const nc::Block& b = program.blocks[mv.block];
+    const bool polar = program.find_word(b, '@') || program.find_word(b, '^');
+    const std::uint16_t frame_before = j > 0 ? tp.moves[j - 1].frame : 0;
+    out[j] = moves_of_block[mv.block] == 1 && (mv.kind == nc::MoveKind::kLinear || mv.kind == nc::MoveKind::kRapid) &&
+             !polar && (!(mv.flags & nc::kIncremental) || mv.frame == frame_before);
+  }
+  return out;
 }
 
 /// Where the words a corrected point at the end of move i writes return to their programmed
@@ -214,15 +219,15 @@ bool writable(const nc::Toolpath& tp, const std::vector<std::uint32_t>& moves_of
 /// direction (a retract along Z stays along Z), and the move after it gets them back, where the
 /// tool is clear. kNoMove where the program ends first; nullopt where that move cannot be
 /// written, and the point stays as programmed.
-std::optional<std::size_t> restoring_move(const nc::Toolpath& tp, const std::vector<std::uint32_t>& moves_of_block,
+std::optional<std::size_t> restoring_move(const nc::Toolpath& tp, const std::vector<std::uint8_t>& writable,
                                           std::size_t i) {
   std::size_t j = i + 1;
   if (j < tp.moves.size() && tp.moves[j].kind == nc::MoveKind::kRapid) {
-    if (!writable(tp, moves_of_block, j)) return std::nullopt;
+    if (!writable[j]) return std::nullopt;
     ++j;
   }
   if (j >= tp.moves.size()) return kNoMove;
-  if (!writable(tp, moves_of_block, j)) return std::nullopt;
+  if (!writable[j]) return std::nullopt;
   return j;
 }
 
@@ -288,6 +293,71 @@ nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& 
   return end;
 }
 
+
+emit::WordModes word_modes(const nc::Move& mv) {
+  return {(mv.flags & nc::kInch) != 0, (mv.flags & nc::kIncremental) != 0};
+}
+
+/// The corrected program's words: wherever the text as it stands would not take an axis to the
+/// end the corrected moves reach (a corrected point, a retract's carried-over word, the return
+/// to the programmed value after it), that axis' word in its block's units and distance mode;
+/// for each point inserted inside a move a block before it, written like it; and F of a move
+/// split under G93 (the same time for each piece). `corrected` holds the original's moves
+/// with each one's nodes (`nodes`, in move order) as its pieces.
+emit::ProgramEdit corrected_words(const nc::Program& program, const nc::Toolpath& corrected, const nc::Toolpath& tp,
+                                  const std::vector<Node>& nodes, const std::vector<std::uint8_t>& writable) {
+  constexpr double kSame = 1e-9;  // [mm, rad]: the written values are rounded to 1e-4 or coarser
+  emit::ProgramEdit edit;
+  std::size_t c = 0, k = 0;  // the piece of `corrected`, the node
+  for (std::size_t i = 0; i < tp.moves.size(); ++i) {
+    const nc::Move& mv = tp.moves[i];
+    const nc::Block& block = program.blocks[mv.block];
+    const emit::WordModes modes = word_modes(mv);
+    const nc::AxisVector& programmed_start = i > 0 ? tp.moves[i - 1].end : tp.start;
+    const std::size_t first_node = k;
+    while (k < nodes.size() && nodes[k].move == i) ++k;
+    const std::size_t pieces = std::max<std::size_t>(1, k - first_node);
+    for (std::size_t piece = 0; piece < pieces; ++piece, ++c) {
+      const nc::Move& cm = corrected.moves[c];
+      const nc::AxisVector& start = c > 0 ? corrected.moves[c - 1].end : tp.start;
+      std::vector<emit::WordValue> values;
+      auto word = [&](int a) {
+        const auto u = static_cast<std::size_t>(a);
+        values.push_back({kin::kAxisLetters[a], emit::axis_word(a, cm.end[u], start[u], modes)});
+      };
+      const Node* n = k > first_node ? &nodes[first_node + piece] : nullptr;
+      if (n && n->fraction < 1) {  // inserted: a copy of the block, every axis it writes set
+        for (int a = 0; a < kin::kAxisCount; ++a) {
+          if (written_axis(tp, *n, a)) word(a);
+        }
+      } else if (writable[i]) {
+        for (int a = 0; a < kin::kAxisCount; ++a) {
+          if (!programmed_axis(tp, a)) continue;
+          const auto u = static_cast<std::size_t>(a);
+          // Where the block's text takes the axis as it stands: its own value (absolute), or
+          // the start plus its increment (G91; none where it lacks the word), the start being
+          // where the piece before ends.
+          const bool named = program.find_word(block, kin::kAxisLetters[a]) != nullptr;
+          double reaches = mv.end[u];
+          if (!named || modes.incremental) {
+            reaches = piece > 0 ? start[u] + (named ? mv.end[u] - programmed_start[u] : 0.0)
+                                : mv.end[u] + (c > 0 ? start[u] - tp.moves[i - 1].end[u] : 0.0);
+          }
+          if (std::fabs(cm.end[u] - reaches) > kSame) word(a);
+        }
+      }
+      if (pieces > 1 && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', 60 * cm.feed});
+      if (values.empty()) continue;
+      if (n && n->fraction < 1) {
+        edit.insert_after(mv.block - 1, mv.block, values);
+      } else {
+        for (const emit::WordValue& w : values) edit.set(mv.block, w.letter, w.value);
+      }
+    }
+  }
+  return edit;
+}
+
 }  // namespace
 
 est::IdealPath ideal_path(const pred::ProgrammedPath& programmed) {
@@ -348,10 +418,6 @@ Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples sample
 
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options) {
-  if (unsupported_units(program)) {
-    return Error{fmt::format("{}: error: compensate writes absolute metric coordinates only; the program uses "
-                             "G20 or G91", program.file)};
-  }
   auto path = pred::build_path(program, tp, m);
   if (!path) return Error{path.error()};
   // The tool axis is turned only where the program names a rotary axis to turn it with.
@@ -369,8 +435,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   // makes that one move and no other: the corrected words are the block's, and a block run
   // twice (a subprogram called twice) or making several moves (a canned cycle) has one text
   // for all of them.
-  std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
-  for (const nc::Move& mv : tp.moves) ++moves_of_block[mv.block];
+  const std::vector<std::uint8_t> writable = writable_moves(program, tp);
   std::vector<Node> nodes;
   std::vector<std::size_t> segment_of(tp.moves.size(), 0);
   for (std::size_t i = 0; i < path->segments.size(); ++i) {
@@ -378,10 +443,10 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     segment_of[g.move] = i;
     const nc::Move& mv = tp.moves[g.move];
     // Feed lines only: a rapid is never corrected (nor is the start of the feed run after it).
-    if (moves_of_block[mv.block] != 1 || g.rapid || mv.kind != nc::MoveKind::kLinear) continue;
+    if (!writable[g.move] || g.rapid || mv.kind != nc::MoveKind::kLinear) continue;
     // Only where the words it writes can return to their programmed values after it (the
     // demo's retract before a subprogram run twice cannot).
-    if (!restoring_move(tp, moves_of_block, g.move)) continue;
+    if (!restoring_move(tp, writable, g.move)) continue;
     Node n = node_on(m, g, 1.0, place_of(programmed.ends[i]));
     n.pinned = g.stop_at_end;
     nodes.push_back(n);
@@ -391,9 +456,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   std::vector<std::uint8_t> splittable(tp.moves.size(), 0);
   for (std::size_t i = 0; i < tp.moves.size(); ++i) {
     const std::uint32_t b = tp.moves[i].block;
-    splittable[i] = b > 0 && moves_of_block[b] == 1 && repeatable(program, program.blocks[b]);
+    splittable[i] = b > 0 && writable[i] && repeatable(program, program.blocks[b]);
   }
-  emit::StyleBook styles(program, kCorrectedDecimals);  // as corrected_text writes
+  emit::StyleBook styles(program, corrected_decimals(tp));  // as corrected_text writes
   auto where = [&](const Node& n) { return fmt::format("{}:{}", program.file, program.blocks[tp.moves[n.move].block].line); };
   // The program with the present corrections: each move with nodes inside it split at them;
   // `at` gets the index of each node's move in it.
@@ -408,14 +473,16 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         nc::Move mv = tp.moves[i];
         auto q = corrected_axes(m, tp, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
-        mv.end = move_end(tp, mv, nodes[k], *q);
-        // As the corrected program will read: each written value rounded as it is written.
+        const bool corrected = nodes[k].fraction < 1 || !nodes[k].correction.isZero() || !nodes[k].turn.isZero();
+        if (corrected) mv.end = move_end(tp, mv, nodes[k], *q);
+        // As the corrected program will read: each written value rounded as it is written (an
+        // increment under G91, from the piece before).
+        const nc::AxisVector& start = out.moves.empty() ? tp.start : out.moves.back().end;
         for (int a = 0; a < kin::kAxisCount; ++a) {
-          if (!written_axis(tp, nodes[k], a)) continue;
+          if (!corrected || !written_axis(tp, nodes[k], a)) continue;
           double& v = mv.end[static_cast<std::size_t>(a)];
-          const emit::NumberStyle style = styles.in_block(mv.block, kin::kAxisLetters[a]);
-          v = kin::is_rotary(a) ? emit::written_value(v / units::kRadPerDeg, style) * units::kRadPerDeg
-                                : emit::written_value(v, style);
+          v = emit::written_target(a, v, start[static_cast<std::size_t>(a)], word_modes(mv),
+                                   styles.in_block(mv.block, kin::kAxisLetters[a]));
         }
         // An M code or the program end after the block stops the motion after its last piece only.
         if (nodes[k].fraction < 1) mv.flags &= ~nc::kStopAfter;
@@ -692,40 +759,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       }
     }
   }
-  // The corrected words, from the moves predicted: X Y Z of every corrected end point (and F
-  // under G93 where a move was split), and a block before it for each node inserted inside it.
-  for (std::size_t k = 0; k < best.size(); ++k) {
-    const Node& n = best[k];
-    const nc::Move& mv = tp.moves[n.move];
-    const nc::Move& corrected = out.toolpath.moves[best_at[k]];
-    const bool split = n.fraction < 1 || (k > 0 && best[k - 1].move == n.move);
-    std::vector<emit::WordValue> values;
-    for (int a = 0; a < kin::kAxisCount; ++a) {
-      if (!written_axis(tp, n, a)) continue;
-      const double v = corrected.end[static_cast<std::size_t>(a)];
-      values.push_back({kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v});
-    }
-    if (split && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', 60 * corrected.feed});
-    if (n.fraction < 1) {
-      out.edit.insert_after(mv.block - 1, mv.block, values);
-    } else if (!n.correction.isZero() || !n.turn.isZero() || split) {
-      for (const emit::WordValue& w : values) out.edit.set(mv.block, w.letter, w.value);
-      // The words back to their programmed values (see restoring_move); a node there writes its
-      // own values over them, after this one.
-      if (const std::size_t j = *restoring_move(tp, moves_of_block, n.move); j != kNoMove) {
-        const nc::Move& next = tp.moves[j];
-        auto names = [&](std::size_t move, int a) {
-          return program.find_word(program.blocks[tp.moves[move].block], kin::kAxisLetters[a]) != nullptr;
-        };
-        for (int a = 0; a < kin::kAxisCount; ++a) {
-          // Not where the move or the rapid before it names the axis: that sets it as programmed.
-          if (!written_axis(tp, n, a) || names(j, a) || (j > n.move + 1 && names(n.move + 1, a))) continue;
-          const double v = next.end[static_cast<std::size_t>(a)];
-          out.edit.set(next.block, kin::kAxisLetters[a], kin::is_rotary(a) ? v / units::kRadPerDeg : v);
-        }
-      }
-    }
-  }
+  out.edit = corrected_words(program, out.toolpath, tp, best, writable);
   for (const Node& n : best) out.points += n.pinned ? 0 : 1;
   if (out.best == 0 && out.iterations.size() > 1) {
     // Why: the measure that held back the prediction the objective liked best.
@@ -745,10 +779,15 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   return out;
 }
 
+int corrected_decimals(const nc::Toolpath& tp) {
+  const bool inch = std::any_of(tp.moves.begin(), tp.moves.end(), [](const nc::Move& mv) { return (mv.flags & nc::kInch) != 0; });
+  return inch ? 5 : 4;
+}
+
 std::string corrected_text(const nc::Program& program, const Compensation& c, std::vector<std::string> header) {
   emit::EmitOptions o;
   o.header = std::move(header);
-  o.min_decimals = kCorrectedDecimals;
+  o.min_decimals = corrected_decimals(c.toolpath);
   return emit::emit(program, c.edit, o);
 }
 

@@ -1,6 +1,7 @@
 #include "ndcomp/emitter/emitter.hpp"
 
 #include "ndcomp/core/memory.hpp"
+#include "ndcomp/core/units.hpp"
 
 #include <fmt/format.h>
 
@@ -250,6 +251,23 @@ double written_value(double value, const NumberStyle& style) {
   const int decimals = std::clamp(style.decimals, 0, 9);
   const double rounded = std::round(value * kPow10[decimals]) / kPow10[decimals];
   return rounded == 0 ? 0 : rounded;  // -0.0 == 0 too: this makes it +0, so no "-0.000"
+}
+
+namespace {
+/// File units per internal unit of an axis word: 1/25.4 in per mm (G20), deg per rad.
+double file_units_per_internal(int axis, bool inch) {
+  if (axis >= 3) return 1 / units::kRadPerDeg;
+  return inch ? 1 / units::kMmPerInch : 1.0;
+}
+}  // namespace
+
+double axis_word(int axis, double target, double start, WordModes modes) {
+  return (modes.incremental ? target - start : target) * file_units_per_internal(axis, modes.inch);
+}
+
+double written_target(int axis, double target, double start, WordModes modes, const NumberStyle& style) {
+  const double written = written_value(axis_word(axis, target, start, modes), style) / file_units_per_internal(axis, modes.inch);
+  return modes.incremental ? start + written : written;
 }
 
 std::string format_number(double value, const NumberStyle& style) {

@@ -1586,6 +1586,8 @@ class Resolver {
     mv.frame = current_frame();
     if (tp_.moves.empty()) tp_.start = pos_;
     if (exact_stop_) mv.flags |= kExactStop;
+    if (inch_) mv.flags |= kInch;
+    if (incremental_) mv.flags |= kIncremental;
     return mv;
   }
 

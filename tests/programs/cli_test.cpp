@@ -1024,12 +1024,11 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
   r = ndcomp(fmt::format("compensate '{}' --iterations 1 -o '{}'", path("p.nc"), path("p.nc")));
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(test::slurp(path("p.nc")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc"));
-  // Programs the emitter cannot write corrected values for yet.
-  write("inch.nc", "G20 G90\nG01 X1 F10\nG01 X2\n");
+  // A program in inch and increments is written back in inch and increments.
+  write("inch.nc", "G20 G91\nG01 X1 F10\nG01 X1\n");
   r = ndcomp(fmt::format("compensate '{}' -o '{}'", path("inch.nc"), path("out.nc")));
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("inch.nc: error: compensate writes absolute metric coordinates only"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(path("out.nc")));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(test::slurp(path("out.nc")).rfind("G20 G91\n", 0), 0u);
 }
 
 TEST_F(Cli, EstimateRefusesBadTracesWithoutWritingAnything) {

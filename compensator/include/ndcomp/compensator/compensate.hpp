@@ -116,14 +116,15 @@ Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp
 /// The same measurement of samples from elsewhere (a measured trace); `duration_s` is reported.
 Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s);
 
-/// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach, and
-/// for programs the emitter cannot yet write corrected values for (G20, G91).
+/// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach. The
+/// corrected words are written in each block's own units and distance mode (G20/G21, G90/G91).
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options = {});
 
-/// Decimals at least of every corrected word (0.1 um, 0.0001 deg): in the source's own style
-/// otherwise, and a source in whole millimetres ("X20") would round the corrections away.
-inline constexpr int kCorrectedDecimals = 4;
+/// Decimals at least of every corrected word: 4 (0.1 um, 0.0001 deg), 5 in a program that uses
+/// inch (0.25 um); in the source's own style otherwise, and a source in whole millimetres
+/// ("X20") would round the corrections away.
+int corrected_decimals(const nc::Toolpath& tp);
 
 /// The corrected program's text: the program with the compensation's edits, `header` lines
 /// as a comment after its opening lines.

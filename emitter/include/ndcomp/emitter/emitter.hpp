@@ -98,6 +98,21 @@ class StyleBook {
 /// `value` as it reads back once written in `style` (rounded to its decimals).
 double written_value(double value, const NumberStyle& style);
 
+/// How a block's axis words read: its units (G20/G21) and distance mode (G90/G91) as the
+/// program runs it.
+struct WordModes {
+  bool inch = false;
+  bool incremental = false;
+};
+
+/// The value of the word that takes axis `axis` (X Y Z A B C = 0..5) from `start` to `target`
+/// (mm or rad, in the block's work frame) in a block of `modes`: mm or inch, degrees; the target
+/// itself or the increment.
+double axis_word(int axis, double target, double start, WordModes modes);
+
+/// Where that word, written in `style`, takes the axis (mm or rad): `target` rounded as written.
+double written_target(int axis, double target, double start, WordModes modes, const NumberStyle& style);
+
 /// The program's text with `edit` applied.
 std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
 

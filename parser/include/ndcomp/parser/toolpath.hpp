@@ -37,6 +37,8 @@ enum MoveFlags : std::uint8_t {
   kExactStop = 1,      ///< G61 / G09: the controller stops at the end of this move
   kStopAfter = 2,      ///< an M code or program end after this move stops motion
   kMachineCoords = 4,  ///< G53 move
+  kInch = 8,           ///< its block's words in inch (G20)
+  kIncremental = 16,   ///< its block's axis words are increments (G91)
 };
 
 /// One resolved move.
