@@ -28,9 +28,10 @@ void ReadOptions::add_to(CLI::App& app) {
   app.add_option("--subroutine-path", subroutine_path,
                  "Folders (':' between them) where `o<name> call` finds name.ngc when the program does not "
                  "define it, in order, then the program's own folder (LinuxCNC's SUBROUTINE_PATH)");
-  app.add_option("--tool-table", tool_table,
-                 "LinuxCNC tool table (T1 P1 Z25.4 ...; lengths in mm): the offsets G43 H applies to G53, G28 and "
-                 "G30 moves")
+  app.add_option("--tools", tools,
+                 "Tool table in LinuxCNC's format (T1 P1 Z100 ...; lengths in mm), in place of the machine file's "
+                 "[tools]: the length of the tool T.. M6 puts in the spindle and of G43 H.., which prediction, "
+                 "estimation and compensation use")
       ->check(CLI::ExistingFile);
   app.add_option("--max-moves", max_moves,
                  "Refuse a program that expands to more moves than this (subprogram repeats, canned-cycle pecks)")
@@ -57,20 +58,25 @@ Expected<nc::ResolveOptions> ReadOptions::resolve_options() const {
     if (colon == std::string::npos) break;
     from = colon + 1;
   }
-  if (!tool_table.empty()) {
-    const auto text = read_file(tool_table);
+  o.tool_table = machine_tools;
+  o.tool_offset_sign = tool_offset_sign;
+  if (!tools.empty()) {
+    const auto text = read_file(tools);
     if (!text) return Error{text.error()};
-    auto tools = nc::read_tool_table(tool_table, *text);
-    if (!tools) return Error{tools.error()};
-    o.tool_table = std::move(*tools);
+    auto table = nc::read_tool_table(tools, *text);
+    if (!table) return Error{table.error()};
+    o.tool_table = std::move(*table);
   }
   return o;
 }
 
-void ReadOptions::use_dialect(const kin::Machine& m) {
+void ReadOptions::use_machine(const kin::Machine& m) {
   kinematic_codes = nc::kLinuxCncKinematicCodes;
   for (const int code : m.dialect.rtcp_on) kinematic_codes.push_back({code, true});
   for (const int code : m.dialect.rtcp_off) kinematic_codes.push_back({code, false});
+  tool_offset_sign = m.z_away_sign;
+  machine_tools.clear();
+  for (const kin::MachineTool& t : m.tools) machine_tools.push_back({t.number, t.length_mm});
 }
 
 void report(const std::string& message) { std::cerr << message << '\n'; }

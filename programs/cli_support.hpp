@@ -33,14 +33,17 @@ struct ReadOptions {
   std::size_t max_errors = 20;
   std::size_t max_moves = nc::ResolveOptions{}.max_moves;
   std::string subroutine_path;  ///< folders separated by ':'
-  std::string tool_table;       ///< LinuxCNC tool table file, lengths in mm
+  std::string tools;            ///< LinuxCNC tool table file, lengths in mm (--tools)
 
   /// The machine's own kinematic M codes (its `[dialect]` table), after LinuxCNC's.
   std::vector<nc::KinematicCode> kinematic_codes = nc::kLinuxCncKinematicCodes;
+  /// The machine's tool table (its `[tools]`), where no --tools file replaces it.
+  std::vector<nc::ToolEntry> machine_tools;
+  double tool_offset_sign = 1;  ///< the machine's Machine::z_away_sign
 
   void add_to(CLI::App& app);
-  /// Reads programs in the dialect of machine m from now on.
-  void use_dialect(const kin::Machine& m);
+  /// Reads programs for machine m from now on: in its dialect, with its tool table.
+  void use_machine(const kin::Machine& m);
   /// The resolver's options, the tool table read (an error names the file and line).
   [[nodiscard]] Expected<nc::ResolveOptions> resolve_options() const;
 };

@@ -77,7 +77,7 @@ Runner add_compensate_command(CLI::App& app) {
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->read.use_dialect(*machine);
+    o->read.use_machine(*machine);
     auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic

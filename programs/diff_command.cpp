@@ -40,7 +40,7 @@ Runner add_diff_command(CLI::App& app) {
     if (!o->machine.empty()) {
       machine = load_machine_or_report(o->machine);
       if (!machine) return kExitBadInput;
-      o->read.use_dialect(*machine);
+      o->read.use_machine(*machine);
       tool_pose = report::tool_pose_of(*machine);
     }
     auto a = load_program(o->a, o->read, nullptr, o->quiet);

@@ -66,7 +66,7 @@ Runner add_estimate_command(CLI::App& app) {
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->read.use_dialect(*machine);
+    o->read.use_machine(*machine);
     // The trace's text and columns go once the poses are taken (a 1M-sample trace is 0.2 GB of
     // text and as much of columns).
     auto trace = [&]() -> Expected<kin::Trace> {

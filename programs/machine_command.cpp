@@ -217,6 +217,14 @@ std::optional<CheckedMachine> check_machine(const std::string& path_or_name) {
   return c;
 }
 
+/// The machine's tool table and which way G43 shifts Z, where it has a table.
+std::string tools_text(const kin::Machine& m) {
+  if (m.tools.empty()) return {};
+  std::string out = fmt::format("tools ([tools]; G43 H shifts Z {} the length):", m.z_away_sign > 0 ? "up by" : "down by");
+  for (const kin::MachineTool& t : m.tools) out += fmt::format(" T{} {:.4f} mm", t.number, t.length_mm);
+  return out + "\n";
+}
+
 }  // namespace
 
 Runner add_machine_command(CLI::App& app) {
@@ -267,6 +275,7 @@ Runner add_machine_command(CLI::App& app) {
               << fmt::format("workpiece chain: {}\ntool chain:      {}\n", chain_text(m.workpiece_chain),
                              chain_text(m.tool_chain))
               << fmt::format("tool length: {:.4f} mm (tool tip at (0, 0, -L) in the tool frame)\n", m.tool_length_mm)
+              << tools_text(m)
               << axes_table(m) << servo_table(m, c->drives) << figures_table(m, c->figures)
               << interpolator_text(m.interpolator) << dialect_text(m.dialect) << reach_text(m);
     if (!o->pose.empty()) std::cout << forward_text(m, *pose);

@@ -46,7 +46,7 @@ Runner add_report_command(CLI::App& app) {
     if (!distinct_outputs("report", outputs)) return kExitUsage;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->read.use_dialect(*machine);
+    o->read.use_machine(*machine);
     auto original = load_program(o->original, o->read, nullptr, o->quiet);
     auto compensated = load_program(o->compensated, o->read, nullptr, o->quiet);
     if (!original || !compensated) return kExitBadInput;

@@ -38,7 +38,7 @@ Runner add_simulate_command(CLI::App& app) {
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->read.use_dialect(*machine);
+    o->read.use_machine(*machine);
     auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
     if (!loaded) return kExitBadInput;
     const double t_ipo = machine->interpolator.period_s;

@@ -79,6 +79,7 @@ struct Node {
   double fraction = 1;    ///< of the move's path parameter
   bool pinned = false;
   kin::JointVector q = kin::JointVector::Zero();  ///< programmed axes
+  double tool_mm = 0;                             ///< its tool's length (pred::Segment::tool_mm)
   kin::ToolPose pose;                             ///< programmed tool pose
   est::PathPosition place;                        ///< where it lies along the ideal path
   Vec3 correction = Vec3::Zero();                 ///< added to the programmed tool tip
@@ -237,7 +238,8 @@ Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, con
   n.move = g.move;
   n.fraction = fraction;
   n.q = fraction >= 1 ? g.q1 : pred::axes_at(m, g, fraction * g.length);
-  n.pose = kin::forward(m, n.q);
+  n.tool_mm = g.tool_mm;
+  n.pose = kin::forward(m, n.q, n.tool_mm);
   n.place = place;
   return n;
 }
@@ -266,6 +268,7 @@ Expected<kin::JointVector> corrected_axes(const kin::Machine& m, const nc::Toolp
   if (turned || (mv.tool_length != nc::ToolLength::kRtcp && !n.correction.isZero())) {
     kin::InverseOptions io;
     io.check_limits = false;  // the step keeps the axes within their limits
+    io.tool_length_mm = n.tool_mm;
     const auto sol = kin::inverse(m, {n.pose.tip + n.correction, axis}, target, io);
     if (!sol) return Error{sol.error()};
     for (int a = 0; a < 3; ++a) {
@@ -283,12 +286,16 @@ bool written_axis(const nc::Toolpath& tp, const Node& n, int a) {
 
 /// A node's move piece ending at machine axes q, in the move's work coordinates (X Y Z as
 /// programmed under RTCP: the tool tip), in the axes it writes.
-nc::AxisVector move_end(const nc::Toolpath& tp, const nc::Move& mv, const Node& n, kin::JointVector q) {
-  if (mv.tool_length == nc::ToolLength::kRtcp) q.head<3>() = n.pose.tip + n.correction;
+nc::AxisVector move_end(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv, const Node& n,
+                        const kin::JointVector& q) {
+  const nc::Frame& f = tp.frames[mv.frame];
+  nc::AxisVector work = pred::work_of(m, f, q);
+  if (mv.tool_length == nc::ToolLength::kRtcp) {
+    for (int k = 0; k < 3; ++k) work[static_cast<std::size_t>(k)] = n.pose.tip[k] + n.correction[k] - f.origin[static_cast<std::size_t>(k)];
+  }
   nc::AxisVector end = mv.end;
-  const auto& origin = tp.frames[mv.frame].origin;
   for (int k = 0; k < kin::kAxisCount; ++k) {
-    if (written_axis(tp, n, k)) end[static_cast<std::size_t>(k)] = q[k] - origin[static_cast<std::size_t>(k)];
+    if (written_axis(tp, n, k)) end[static_cast<std::size_t>(k)] = work[static_cast<std::size_t>(k)];
   }
   return end;
 }
@@ -474,7 +481,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         auto q = corrected_axes(m, tp, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
         const bool corrected = nodes[k].fraction < 1 || !nodes[k].correction.isZero() || !nodes[k].turn.isZero();
-        if (corrected) mv.end = move_end(tp, mv, nodes[k], *q);
+        if (corrected) mv.end = move_end(m, tp, mv, nodes[k], *q);
         // As the corrected program will read: each written value rounded as it is written (an
         // increment under G91, from the piece before).
         const nc::AxisVector& start = out.moves.empty() ? tp.start : out.moves.back().end;

@@ -66,8 +66,9 @@ void carry(const ChainElement& e, const Eigen::Matrix<T, kAxisCount, 1>& q, bool
 /// inverses (into the workpiece frame). Vectors only, no matrices: two rotations per rotary
 /// axis and an addition per linear axis.
 template <typename T>
-void forward_t(const Machine& m, const Eigen::Matrix<T, kAxisCount, 1>& q, Vec3<T>& tip, Vec3<T>& axis) {
-  tip = Vec3<T>(T(0), T(0), T(-m.tool_length_mm));
+void forward_t(const Machine& m, const Eigen::Matrix<T, kAxisCount, 1>& q, Vec3<T>& tip, Vec3<T>& axis,
+               double tool_length_mm) {
+  tip = Vec3<T>(T(0), T(0), T(-tool_length_mm));
   axis = Vec3<T>(T(0), T(0), T(1));
   for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) carry(*it, q, false, tip, axis);
   for (const ChainElement& e : m.workpiece_chain) carry(e, q, true, tip, axis);
@@ -172,10 +173,19 @@ std::string degrees(double rad) { return fmt::format("{:.4f}", units::rad_to_deg
 
 }  // namespace
 
-ToolPose forward(const Machine& m, const JointVector& q) {
+ToolPose forward(const Machine& m, const JointVector& q) { return forward(m, q, m.tool_length_mm); }
+
+ToolPose forward(const Machine& m, const JointVector& q, double tool_length_mm) {
   ToolPose p;
-  forward_t<double>(m, q, p.tip, p.axis);
+  forward_t<double>(m, q, p.tip, p.axis, tool_length_mm);
   return p;
+}
+
+double z_away_sign(const Machine& m) {
+  const JointVector q = JointVector::Zero();
+  const Eigen::Matrix<double, 6, kAxisCount> j = jacobian(m, q);
+  const double along = j.block<3, 1>(0, kZ).dot(forward(m, q).axis);  // the tip's motion towards the spindle
+  return along < 0 ? -1.0 : 1.0;
 }
 
 Reach reach(const Machine& m) {
@@ -218,9 +228,9 @@ Reach reach(const Machine& m) {
   return r;
 }
 
-JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip) {
+JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip, double tool_length_mm) {
   const Eigen::Matrix3d j = jacobian(m, q).topLeftCorner<3, 3>();  // zero columns: axes it lacks
-  const Eigen::Vector3d offset = tip - forward(m, q).tip;
+  const Eigen::Vector3d offset = tip - forward(m, q, tool_length_mm).tip;
   q.head<3>() += j.completeOrthogonalDecomposition().solve(offset);
   return q;
 }
@@ -231,7 +241,7 @@ Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVecto
   Eigen::Matrix<Dual, kAxisCount, 1> qd;
   for (int i = 0; i < kAxisCount; ++i) qd[i] = Dual(q[i], kAxisCount, i);
   Vec3<Dual> tip, axis;
-  forward_t<Dual>(m, qd, tip, axis);
+  forward_t<Dual>(m, qd, tip, axis, m.tool_length_mm);
   Eigen::Matrix<double, 6, kAxisCount> j;
   for (int r = 0; r < 3; ++r) {
     j.row(r) = tip[r].derivatives().transpose();
@@ -329,7 +339,7 @@ Expected<InverseSolution> inverse(const Machine& m,
   // Position: with the rotary axes known the tip is affine in X Y Z: tip = a + M q_lin. Carry
   // the tip point at q_lin = 0 and each linear axis' unit step through the chains as forward()
   // does, with the joints' cosines and sines from the orientation solution (q = s f + 2 pi k).
-  Eigen::Vector3d a(0, 0, -m.tool_length_mm);
+  Eigen::Vector3d a(0, 0, -(std::isnan(options.tool_length_mm) ? m.tool_length_mm : options.tool_length_mm));
   std::array<Eigen::Vector3d, 3> step{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   auto pass = [&](const ChainElement& e, double sign) {
     if (e.kind == ChainElement::Kind::kTranslate) {

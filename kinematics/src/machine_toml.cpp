@@ -46,7 +46,7 @@ class Reader {
     Machine m;
     m.file = file_;
     allow_keys(root, "", {"name", "description", "tool_length", "workpiece_chain", "tool_chain",
-                          "axes", "interpolator", "dialect"});
+                          "axes", "interpolator", "dialect", "tools"});
     m.name = string(root, "name", "", true).value_or("");
     m.description = string(root, "description", "", false).value_or("");
     m.tool_length_mm = number(root, "tool_length", "", "mm", Check::kNonNegative).value_or(0);
@@ -56,8 +56,10 @@ class Reader {
     axes(root, m, driven_at);
     interpolator(root, m);
     dialect(root, m);
+    tools(root, m);
     if (d_.has_errors()) return std::nullopt;
     m.rotary = rotary_product(m);
+    m.z_away_sign = z_away_sign(m);
     return m;
   }
 
@@ -430,6 +432,33 @@ class Reader {
     for (const int on : m.dialect.rtcp_on) {
       if (std::find(m.dialect.rtcp_off.begin(), m.dialect.rtcp_off.end(), on) != m.dialect.rtcp_off.end()) {
         error(where(*t), fmt::format("dialect: M{} is in both rtcp_on and rtcp_off", on));
+      }
+    }
+  }
+
+  /// `[tools]`: `T1 = { length = 100.0 }` per tool [mm], the machine's tool table.
+  void tools(const toml::table& root, Machine& m) {
+    const toml::node* n = root.get("tools");
+    if (!n) return;
+    const toml::table* t = n->as_table();
+    if (!t) {
+      error(where(*n), "tools: must be a table of tools (T1 = { length = 100.0 })");
+      return;
+    }
+    for (const auto& [key, node] : *t) {
+      const std::string name(key.str());
+      const bool numbered = name.size() > 1 && name.size() <= 6 && name[0] == 'T' &&
+                            name.find_first_not_of("0123456789", 1) == std::string::npos;
+      const int tool_number = numbered ? std::stoi(name.substr(1)) : 0;
+      const toml::table* tool = node.as_table();
+      if (tool_number <= 0) {
+        error(where(node), fmt::format("tools.{}: not a tool number such as T1", name));
+      } else if (!tool) {
+        error(where(node), fmt::format("tools.{}: must be a table (T1 = {{ length = 100.0 }}), got {}", name, describe(node)));
+      } else {
+        const std::string prefix = fmt::format("tools.{}.", name);
+        allow_keys(*tool, prefix, {"length"});
+        if (const auto length = number(*tool, "length", prefix, "mm", Check::kNonNegative)) m.tools.push_back({tool_number, *length});
       }
     }
   }

@@ -941,6 +941,7 @@ class Resolver {
     if (w_.has('T')) {
       use('T');
       next_tool_ = static_cast<int>(whole('T', 0, 99999, "tool number"));
+      if (next_tool_ != 0) tool_length(next_tool_, w_.at('T'));  // LinuxCNC: "Requested tool 5 not found"
     }
     bool stops = false;
     if (const auto& m = m_group(MGroup::kSpindle); m && m->code != 19) spindle_ = m->code;
@@ -985,7 +986,7 @@ class Resolver {
         use('H');
         length_offset_ = w_.has('H') ? static_cast<int>(whole('H', 0, 99999, "length offset")) : tool_;
         const int tool = length_offset_ != 0 ? length_offset_ : tool_;  // H0: the tool in the spindle (LinuxCNC)
-        offset = tool == 0 ? 0.0 : tool_length(tool, g->offset);
+        offset = tool == 0 ? 0.0 : o_.tool_offset_sign * tool_length(tool, g->offset);
       }
       // The tool stays where it is, so the program's Z moves by the change; not where the block
       // also changes the tool (M6): LinuxCNC then reads the position back as it was.
@@ -1560,9 +1561,15 @@ class Resolver {
     f.work_offset = static_cast<std::uint16_t>(work_offset_);
     f.tool = static_cast<std::uint16_t>(std::clamp(tool_, 0, 65535));
     f.length_offset = static_cast<std::uint16_t>(std::clamp(length_offset_, 0, 65535));
+    if (!o_.tool_table.empty()) {
+      if (tool_ != 0) f.tool_length_mm = tool_length(tool_, 0);
+      f.tool_offset_mm = tool_offset_z_ * o_.tool_offset_sign;  // H's length
+    }
+    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
     const Frame& last = tp_.frames.back();
     if (last.origin == f.origin && last.work_offset == f.work_offset && last.tool == f.tool &&
-        last.length_offset == f.length_offset) {
+        last.length_offset == f.length_offset && same(last.tool_length_mm, f.tool_length_mm) &&
+        same(last.tool_offset_mm, f.tool_offset_mm)) {
       return static_cast<std::uint16_t>(tp_.frames.size() - 1);
     }
     if (tp_.moves.empty()) {
@@ -1653,7 +1660,7 @@ class Resolver {
   }
   int length_offset_ = 0;
   int spindle_ = 5;  // M3 clockwise, M4 counterclockwise, M5 stopped
-  double tool_offset_z_ = 0;  // [mm] of the active G43, from the tool table
+  double tool_offset_z_ = 0;  // [mm] the active G43 shifts Z by (ResolveOptions::tool_offset_sign)
   int tool_ = 0;
   int next_tool_ = 0;
   AxisVector pos_{};

@@ -103,7 +103,7 @@ JointVector axes_at(const kin::Machine& m, const Segment& g, double s) {
       return q;
     case Kind::kTipLine:
     case Kind::kTipArc:
-      return kin::with_tip(m, q, tip_at(g, u));  // the rotary axes linear, as q has them
+      return kin::with_tip(m, q, tip_at(g, u), g.rtcp_tool_mm);  // the rotary axes linear, as q has them
   }
   return q;
 }
@@ -114,7 +114,7 @@ namespace {
 struct SegmentPoses {
   const kin::Machine& m;
   const Segment& g;
-  [[nodiscard]] kin::ToolPose at(double u) const { return kin::forward(m, axes_at(m, g, u * g.length)); }
+  [[nodiscard]] kin::ToolPose at(double u) const { return kin::forward(m, axes_at(m, g, u * g.length), g.tool_mm); }
 };
 
 /// Whether the chord between poses a and b (at u0, u1) stays within the tolerances of the
@@ -160,7 +160,7 @@ Error no_feed_moves(const std::string& file) {
 
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options) {
   ProgrammedPath out;
-  kin::ToolPose last = kin::forward(m, path.start);
+  kin::ToolPose last = kin::forward(m, path.start, path.segments.empty() ? m.tool_length_mm : path.segments[0].tool_mm);
   bool in_feed_run = false;
   auto add = [&](const kin::ToolPose& pose) {
     out.tips.push_back(pose.tip);
@@ -174,7 +174,7 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const De
     if (g.kind == Kind::kDwell || g.length <= 0) continue;
     if (g.rapid) {
       out.rapid_lines.push_back(g.line);
-      last = kin::forward(m, g.q1);
+      last = kin::forward(m, g.q1, g.tool_mm);
       in_feed_run = false;
       last_rapid = i;
       continue;
@@ -185,7 +185,7 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const De
       add(last);
       in_feed_run = true;
     }
-    const kin::ToolPose end = kin::forward(m, g.q1);
+    const kin::ToolPose end = kin::forward(m, g.q1, g.tool_mm);
     poses.clear();
     if (straight(g)) {
       poses.push_back(end);
@@ -213,12 +213,35 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const De
   return out;
 }
 
+MoveTool move_tool(const kin::Machine& m, const nc::Frame& f) {
+  MoveTool t;
+  t.length_mm = std::isnan(f.tool_length_mm) ? m.tool_length_mm : f.tool_length_mm;
+  // LinuxCNC's tool-tip kinematics and G43.4 compute with H's length (0 under G49).
+  t.rtcp_length_mm = std::isnan(f.tool_offset_mm) ? m.tool_length_mm : f.tool_offset_mm;
+  t.z_offset_mm = std::isnan(f.tool_offset_mm) ? 0.0 : m.z_away_sign * f.tool_offset_mm;
+  return t;
+}
+
+JointVector axes_of(const kin::Machine& m, const nc::Frame& f, const nc::AxisVector& work) {
+  JointVector q;
+  for (int i = 0; i < kin::kAxisCount; ++i) q[i] = work[i] + f.origin[i];
+  q[kin::kZ] += move_tool(m, f).z_offset_mm;
+  return q;
+}
+
+nc::AxisVector work_of(const kin::Machine& m, const nc::Frame& f, const JointVector& q) {
+  nc::AxisVector work;
+  for (int i = 0; i < kin::kAxisCount; ++i) work[i] = q[i] - f.origin[i];
+  work[kin::kZ] -= move_tool(m, f).z_offset_mm;
+  return work;
+}
+
 Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
                                 const JointVector& previous) {
   const nc::Frame& f = tp.frames[mv.frame];
+  if (mv.tool_length != nc::ToolLength::kRtcp) return axes_of(m, f, mv.end);
   JointVector q;
   for (int i = 0; i < kin::kAxisCount; ++i) q[i] = mv.end[i] + f.origin[i];
-  if (mv.tool_length != nc::ToolLength::kRtcp) return q;
   kin::ToolPose target = kin::forward(m, q);  // the tool axis of the programmed rotary axes
   target.tip = q.head<3>();
   JointVector hint = previous;
@@ -227,6 +250,7 @@ Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, c
   }
   kin::InverseOptions o;
   o.check_limits = false;
+  o.tool_length_mm = move_tool(m, f).rtcp_length_mm;
   auto sol = kin::inverse(m, target, hint, o);
   if (!sol) return Error{sol.error()};
   q.head<3>() = sol->q.head<3>();  // the rotary axes stay exactly as programmed
@@ -235,7 +259,7 @@ Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, c
 
 PathBuilder::PathBuilder(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m)
     : program_(program), tp_(tp), machine_(m) {
-  for (int i = 0; i < kin::kAxisCount; ++i) start_[i] = tp.start[i] + tp.frames[0].origin[i];
+  start_ = axes_of(m, tp.frames[0], tp.start);
   q_ = start_;
 }
 
@@ -291,6 +315,9 @@ Expected<bool> PathBuilder::read() {
     g.move = static_cast<std::uint32_t>(i);
     g.line = program.blocks[mv.block].line;
     g.q0 = q_;
+    const MoveTool tool = move_tool(m, tp.frames[mv.frame]);
+    g.tool_mm = tool.length_mm;
+    g.rtcp_tool_mm = tool.rtcp_length_mm;
     if (mv.kind == nc::MoveKind::kDwell) {
       g.kind = Kind::kDwell;
       g.measure = Measure::kTime;
@@ -318,7 +345,7 @@ Expected<bool> PathBuilder::read() {
     const JointVector dq = g.q1 - g.q0;
     const double linear = dq.head<3>().norm(), rotary = dq.tail<3>().norm();
     if (rtcp && !g.rapid) {
-      const kin::ToolPose a = kin::forward(m, g.q0), b = kin::forward(m, g.q1);
+      const kin::ToolPose a = kin::forward(m, g.q0, g.rtcp_tool_mm), b = kin::forward(m, g.q1, g.rtcp_tool_mm);
       g.kind = is_arc(mv) ? Kind::kTipArc : Kind::kTipLine;
       g.p0 = a.tip;
       g.p1 = b.tip;

@@ -41,6 +41,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   SimulationSummary summary;
   summary.feed_repairs = plan->repairs();
   kin::TraceSample s;
+  double tool_mm = m.tool_length_mm;  // of the segment the command is in
   auto step = [&](const JointVector& command, std::uint32_t line, bool rapid, std::size_t index) {
     s.t = static_cast<double>(index) * m.interpolator.period_s;
     s.line = line;
@@ -49,8 +50,8 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     for (int k = 0; k < kin::kAxisCount; ++k) {
       s.actual[k] = drives[k] ? drives[k]->follow(command[k]) : command[k];
     }
-    s.command_pose = kin::forward(m, s.command);
-    s.actual_pose = kin::forward(m, s.actual);
+    s.command_pose = kin::forward(m, s.command, tool_mm);
+    s.actual_pose = kin::forward(m, s.actual, tool_mm);
     summary.max_following_error =
         summary.max_following_error.cwiseMax((s.command - s.actual).cwiseAbs());
     sink(s);
@@ -84,6 +85,7 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     if (g) {
       line = g->line;
       rapid = g->rapid;
+      tool_mm = g->tool_mm;
     }
     step(c.q, line, rapid, c.index);
     if (!s.actual.allFinite()) return diverged();

@@ -70,12 +70,10 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
 emit::ToolPoseOf tool_pose_of(const kin::Machine& machine) {
   return [&machine](const nc::Toolpath& tp, const nc::Move& m) {
     const nc::Frame& f = tp.frames[m.frame];
-    kin::JointVector q;
-    for (int i = 0; i < kin::kAxisCount; ++i) q[i] = m.end[i] + f.origin[i];
-    const kin::ToolPose pose = kin::forward(machine, q);
+    const kin::ToolPose pose = kin::forward(machine, pred::axes_of(machine, f, m.end), pred::move_tool(machine, f).length_mm);
     emit::ToolPoint p;
     for (int i = 0; i < 3; ++i) {
-      p.tip[i] = m.tool_length == nc::ToolLength::kRtcp ? q[i] : pose.tip[i];
+      p.tip[i] = m.tool_length == nc::ToolLength::kRtcp ? m.end[i] + f.origin[i] : pose.tip[i];
       p.axis[i] = pose.axis[i];
     }
     return p;

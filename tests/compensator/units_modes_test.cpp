@@ -117,5 +117,43 @@ TEST(CompensateUnits, ARetractUnderG91StaysAlongItsAxisAndTheNextMoveReturns) {
   EXPECT_LT(apart(back.tp(), c->toolpath), 1e-12) << out;
 }
 
+TEST(CompensateTools, AProgramUnderAToolLengthOffsetIsCorrectedInItsOwnCoordinates) {
+  // The S-path for a 100 mm tool 1 from a tool table, under G43 H1: ab-table's Z (its table)
+  // runs 100 mm below the program's Z, so the program's Z words are the shipped ones plus 100,
+  // and the machine moves exactly as for the shipped program (G43 H1 after the header's G49). Its correction is the same, and
+  // its corrected Z words are the shipped program's corrected ones plus 100.
+  const std::string shipped = written({});
+  std::string offset = "T1 M6\n";
+  {
+    std::istringstream in(shipped);
+    std::string line;
+    static const std::regex z("Z(-?[0-9.]+)");
+    while (std::getline(in, line)) {
+      std::smatch w;
+      if (std::regex_search(line, w, z)) {
+        line = w.prefix().str() + fmt::format("Z{:.4f}", std::stod(w[1].str()) + 100) + w.suffix().str();
+      }
+      offset += line + "\n";
+      if (line.rfind("G21", 0) == 0) offset += "G43 H1\n";  // after the header's G49
+    }
+  }
+  nc::ResolveOptions tools;
+  tools.tool_table = {{1, 100.0}};
+  tools.tool_offset_sign = kin::load_machine("ab-table").machine->z_away_sign;
+  const Corrected a = corrected(shipped), b = corrected(offset, false, tools);
+  ASSERT_GT(a.c.best, 0u);
+  ASSERT_EQ(b.c.best, a.c.best);
+  EXPECT_NEAR(b.c.iterations[b.c.best].nd_max, a.c.iterations[a.c.best].nd_max, 1e-9);
+  EXPECT_NEAR(b.c.iterations[b.c.best].classic_max, a.c.iterations[a.c.best].classic_max, 1e-9);
+  const auto& ma = a.read_back.tp().moves;
+  const auto& mb = b.read_back.tp().moves;
+  ASSERT_EQ(ma.size(), mb.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < ma.size(); ++i) {
+    for (int k = 0; k < nc::kAxisCount; ++k) worst = std::max(worst, std::fabs(mb[i].end[k] - ma[i].end[k] - (k == nc::kZ ? 100 : 0)));
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
 }  // namespace
 }  // namespace ndcomp::comp

@@ -93,8 +93,8 @@ struct Corrected {
 /// Three iterations of the default objective, or the ND objective written whatever it does
 /// to the other measures: it moves the point met at rest before the retract too (the best
 /// placement's), so that the retract starts from a corrected point.
-inline Corrected corrected(const std::string& text, bool nd_whatever = false) {
-  const test::Resolved original = test::run(text);
+inline Corrected corrected(const std::string& text, bool nd_whatever = false, const nc::ResolveOptions& read = {}) {
+  const test::Resolved original = test::run(text, read);
   EXPECT_TRUE(original.ok()) << original.messages();
   const kin::Machine m = *kin::load_machine("ab-table").machine;
   CompensateOptions o;
@@ -107,7 +107,7 @@ inline Corrected corrected(const std::string& text, bool nd_whatever = false) {
   EXPECT_TRUE(c) << c.error();
   Corrected out{std::move(*c), {}, {}};
   out.text = corrected_text(original.parsed.program, out.c);
-  out.read_back = test::run(out.text);
+  out.read_back = test::run(out.text, read);
   EXPECT_TRUE(out.read_back.ok()) << out.read_back.messages();
   return out;
 }

@@ -175,5 +175,36 @@ TEST(Machine, DialectTableMapsRtcpCodes) {
   EXPECT_EQ(r.machine->dialect.rtcp_off, (std::vector<int>{129, 5000}));
 }
 
+TEST(Machine, ToolsTableGivesEachToolItsLength) {
+  std::string text;
+  for (const auto& [name, t] : builtin_machines()) {
+    if (name == kDefaultMachine) text = t;
+  }
+  const MachineResult r = parse_machine("m.toml", text + "\n[tools]\nT1 = { length = 150.0 }\nT12 = { length = 80 }\n");
+  ASSERT_TRUE(r.machine) << r.diagnostics[0].format();
+  ASSERT_EQ(r.machine->tools.size(), 2u);
+  EXPECT_EQ(r.machine->tools[0].number, 1);
+  EXPECT_EQ(r.machine->tools[0].length_mm, 150.0);
+  EXPECT_EQ(r.machine->tools[1].number, 12);
+  EXPECT_EQ(r.machine->tools[1].length_mm, 80.0);
+  // Each misfit at its place.
+  const int last = static_cast<int>(std::count(text.begin(), text.end(), '\n')) + 2;  // the [tools] line
+  const struct {
+    const char* table;
+    std::string message;
+  } bad[] = {
+      {"X1 = { length = 1 }", fmt::format("m.toml:{}:6: error: tools.X1: not a tool number such as T1", last + 1)},
+      {"T1 = 100", fmt::format("m.toml:{}:6: error: tools.T1: must be a table (T1 = {{ length = 100.0 }}), got 100", last + 1)},
+      {"T1 = { length = -1 }", fmt::format("m.toml:{}:17: error: tools.T1.length: must be zero or positive [mm], got -1", last + 1)},
+      {"T1 = { length = 1, d = 6 }", fmt::format("m.toml:{}:24: error: tools.T1.d: unknown key", last + 1)},
+  };
+  for (const auto& b : bad) {
+    const MachineResult e = parse_machine("m.toml", text + "\n[tools]\n" + b.table + "\n");
+    EXPECT_FALSE(e.machine) << b.table;
+    ASSERT_FALSE(e.diagnostics.empty()) << b.table;
+    EXPECT_EQ(e.diagnostics[0].format(), b.message);
+  }
+}
+
 }  // namespace
 }  // namespace ndcomp::kin

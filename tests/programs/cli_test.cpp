@@ -574,6 +574,31 @@ TEST_F(Cli, SimulateWritesTheTraceCsvAndASummary) {
   EXPECT_EQ(thin[2], rows[6]);
 }
 
+TEST_F(Cli, ToolTableFromTheMachineFileOrToolsFile) {
+  // The same 150 mm tool from the machine file's [tools] or from --tools: the same trace; the
+  // tip 50 mm further along the tool axis than the machine file's 100 mm tool puts it (the
+  // test in tests/predictor says where exactly); --tools replaces [tools].
+  write("p.nc", "T1 M6 G43 H1\nG21 G90 G94\nG00 X0 Y0 Z-20 A0 B0\nG01 X10 Y5 Z-10 A10 B20 F1000\nM30\n");
+  write("m.toml", test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "machines/ab-table.toml") + "\n[tools]\nT1 = { length = 150.0 }\n");
+  write("t.tbl", "T1 P1 Z150 ;150 mm\n");
+  write("short.tbl", "T1 P1 Z120\n");
+  const auto trace = [&](const std::string& options, const std::string& out) {
+    const RunResult r = ndcomp(fmt::format("simulate '{}' {} -o '{}'", path("p.nc"), options, path(out)));
+    EXPECT_EQ(r.code, 0) << r.err;
+    return test::slurp(path(out));
+  };
+  const std::string from_machine = trace(fmt::format("-m '{}'", path("m.toml")), "a.csv");
+  EXPECT_EQ(trace(fmt::format("--tools '{}'", path("t.tbl")), "b.csv"), from_machine);
+  EXPECT_NE(trace("", "c.csv"), from_machine);
+  EXPECT_NE(trace(fmt::format("-m '{}' --tools '{}'", path("m.toml"), path("short.tbl")), "d.csv"), from_machine);
+  // A tool the table lacks, at its word.
+  write("t2.nc", "G21\nT2 M6\nG01 X1 F100\n");
+  const RunResult r = ndcomp(fmt::format("simulate '{}' -m '{}' -o '{}'", path("t2.nc"), path("m.toml"), path("e.csv")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("t2.nc:2:1: error: tool 2 is not in the tool table"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("e.csv")));
+}
+
 TEST_F(Cli, SimulateRefusesBadInputWithoutWritingAnything) {
   struct Case {
     std::string args;

@@ -3,6 +3,8 @@
 
 #include <Eigen/Core>
 
+#include <limits>
+
 #include "ndcomp/core/expected.hpp"
 #include "ndcomp/kinematics/machine.hpp"
 
@@ -17,16 +19,23 @@ struct ToolPose {
 /// The rotary product of a machine's chains (Machine::rotary), computed when it is read.
 RotaryProduct rotary_product(const Machine& m);
 
+/// Machine::z_away_sign, from the tool tip's motion with Z against the tool axis at the
+/// rotary axes' zero (+1 where the machine has no Z).
+double z_away_sign(const Machine& m);
+
 /// Axes -> tool pose: P_w = T_bw^-1 T_bT (0, 0, -L), axis = R_bw^T R_bT e_z.
 ToolPose forward(const Machine& m, const JointVector& q);
+/// The same with a tool of another length in the spindle (a tool table's) [mm].
+ToolPose forward(const Machine& m, const JointVector& q, double tool_length_mm);
 
 /// d(tip, axis)/dq: rows x y z i j k, columns X Y Z A B C [mm/mm, mm/rad, 1/mm, 1/rad]
 /// (zero columns for axes the machine lacks); by automatic differentiation of the chain.
 Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVector& q);
 
 /// q with its linear axes set so that the tool tip is at `tip` [mm], its rotary axes kept:
-/// exact, since with the rotary axes held the tip moves affinely with the linear axes.
-JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip);
+/// exact, since with the rotary axes held the tip moves affinely with the linear axes. The
+/// tool `tool_length_mm` long.
+JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip, double tool_length_mm);
 
 /// What a user can check of the chains against the machine itself.
 struct Reach {
@@ -49,6 +58,8 @@ struct InverseOptions {
   /// one period at a tilt of 4e-9 rad).
   double singular_tolerance_rad = 1e-6;
   bool check_limits = true;
+  /// The tool's length [mm]; NaN: the machine file's.
+  double tool_length_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct InverseSolution {

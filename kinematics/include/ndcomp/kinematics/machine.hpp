@@ -104,6 +104,12 @@ struct DialectCodes {
   std::vector<int> rtcp_on, rtcp_off;
 };
 
+/// A tool of the machine's tool table.
+struct MachineTool {
+  int number = 0;          ///< T
+  double length_mm = 0;    ///< tip to the spindle's gauge point, along the tool axis
+};
+
 struct Machine {
   std::string name;
   std::string description;
@@ -111,6 +117,8 @@ struct Machine {
   std::vector<ChainElement> workpiece_chain;  ///< machine base -> workpiece frame
   std::vector<ChainElement> tool_chain;       ///< machine base -> tool frame
   double tool_length_mm = 0;  ///< tool tip at (0, 0, -L) in the tool frame; tool axis +z
+  /// `[tools]`: the lengths of T.. M6 and G43 H.. (the program's tool table; --tools replaces it).
+  std::vector<MachineTool> tools;
   std::array<bool, kAxisCount> has_axis{};
   std::array<AxisLimits, kAxisCount> limits{};
   std::array<ServoTable, kAxisCount> servo{};
@@ -118,6 +126,10 @@ struct Machine {
   DialectCodes dialect;
   std::array<int, 2> rotary_axes{-1, -1};  ///< the two rotary axes, in chain order
   RotaryProduct rotary;                    ///< derived from the chains
+  /// +1 where a growing Z axis takes the tool away from the workpiece along the tool axis (ISO
+  /// 841; Z on the spindle), -1 where it takes it in (Z on a table that rises with it, as the
+  /// paper's ab-table): the way G43's length offset shifts Z. Derived from the chains.
+  double z_away_sign = 1;
 
   /// Checks a joint vector against the position limits; the message names the axis, the value
   /// and the limits in file units.

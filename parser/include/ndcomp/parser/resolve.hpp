@@ -40,6 +40,10 @@ struct ResolveOptions {
   /// Canned cycles return to R (G99) until the program says G98, as LinuxCNC starts; false: to
   /// the starting height (G98), as Fanuc and HNC-8 controllers start (`--g98-at-start`).
   bool g99_at_start = true;
+  /// The way G43's length offset shifts the Z axis: +1 where a growing Z takes the tool away
+  /// from the part (ISO 841, LinuxCNC), -1 where the machine's chain has it take the tool in
+  /// (kin::Machine::z_away_sign): a longer tool is always kept clear.
+  double tool_offset_sign = 1;
   /// Skip `/` blocks (block-delete switch on), as LinuxCNC and most controllers default.
   bool block_delete = true;
   /// An arc's end radius may differ from its start radius by this much [mm] in G21 (the arc is

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -62,13 +63,17 @@ struct Frame {
   std::uint16_t work_offset = 1;  ///< 1..6 = G54..G59, 7.. = G54.1 P1..
   std::uint16_t tool = 0;         ///< T of the tool in the spindle
   std::uint16_t length_offset = 0;  ///< H number of G43 / G43.4
+  /// From the tool table (NaN without one, or before a tool is in the spindle: the machine
+  /// file's tool length holds, and no offset shifts Z):
+  double tool_length_mm = std::numeric_limits<double>::quiet_NaN();  ///< of the tool in the spindle (its M6)
+  double tool_offset_mm = std::numeric_limits<double>::quiet_NaN();  ///< what G43 / G43.4 H applies; 0 under G49
 };
 
 struct Toolpath {
   AxisVector start{};  ///< position before the first move (work frame of frames[0])
   std::vector<Move> moves;
   std::vector<Arc> arcs;
-  std::vector<Frame> frames{Frame{}};
+  std::vector<Frame> frames = std::vector<Frame>(1);
   std::uint8_t axes_used = 0;  ///< bit i set when axis i appears in a word
   std::size_t executed_blocks = 0;
 };

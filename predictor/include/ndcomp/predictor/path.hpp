@@ -48,6 +48,9 @@ struct Segment {
   std::uint32_t line = 0;    ///< source line of the block (1-based)
   double length = 0;         ///< s runs over [0, length]
   JointVector q0 = JointVector::Zero(), q1 = JointVector::Zero();  ///< axes at the ends
+  /// The tool: the length its tip lies from the spindle, and the length the controller's RTCP
+  /// computes the axes with (tip kinds; H's) [mm]. A tool table's, else the machine file's.
+  double tool_mm = 0, rtcp_tool_mm = 0;
   /// Tool tip at the ends, workpiece frame (tip kinds).
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), p1 = Eigen::Vector3d::Zero();
   /// Arc kinds: centre in the plane, axes of the plane, start angle, signed sweep, radii.
@@ -163,8 +166,21 @@ ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const De
 /// dwells): there is nothing to measure against or to correct.
 Error no_feed_moves(const std::string& file);
 
-/// Machine axes at a move's end: work coordinates plus the frame's origin; under RTCP the
-/// programmed X Y Z is the tool tip, so the linear axes come from inverse kinematics.
+/// The tool a frame's moves run with (see Segment::tool_mm): a tool table's lengths, else the
+/// machine file's tool length, and the Z axis shift of G43 H outside RTCP (0 without a table).
+struct MoveTool {
+  double length_mm = 0, rtcp_length_mm = 0, z_offset_mm = 0;
+};
+MoveTool move_tool(const kin::Machine& m, const nc::Frame& f);
+
+/// Machine axes of work coordinates in frame f outside RTCP: the frame's origin added, and on
+/// Z the tool length offset G43 H applies.
+JointVector axes_of(const kin::Machine& m, const nc::Frame& f, const nc::AxisVector& work);
+/// The work coordinates of machine axes q in frame f outside RTCP: axes_of undone.
+nc::AxisVector work_of(const kin::Machine& m, const nc::Frame& f, const JointVector& q);
+
+/// Machine axes at a move's end: axes_of its end; under RTCP the programmed X Y Z is the tool
+/// tip, so the linear axes come from inverse kinematics with the RTCP's tool length.
 Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, const nc::Move& mv,
                                 const JointVector& previous);
 
