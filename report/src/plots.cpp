@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <tuple>
 
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/report/report.hpp"
@@ -41,10 +42,12 @@ std::vector<std::size_t> envelope(std::size_t count, const std::function<double(
   return out;
 }
 
-/// A datablock of (t, value) rows: the envelope of a series of a run.
-std::string series(const std::string& name, const Run& r, const std::function<double(std::size_t)>& value) {
+/// A datablock of (x, value) rows, x each sample's time or place along the path: the envelope
+/// of a series of a run.
+std::string series(const std::string& name, const std::vector<double>& x,
+                   const std::function<double(std::size_t)>& value) {
   std::string s = fmt::format("${} << EOD\n", name);
-  for (std::size_t k : envelope(r.t.size(), value)) s += fmt::format("{:.6f} {:.6g}\n", r.t[k], value(k));
+  for (std::size_t k : envelope(x.size(), value)) s += fmt::format("{:.6f} {:.6g}\n", x[k], value(k));
   return s + "EOD\n";
 }
 
@@ -54,25 +57,75 @@ double classic_um(const Run& r, std::size_t k) { return 1e3 * r.measured.estimat
 std::string um(double mm) { return fmt::format("{:.2f} µm", 1e3 * mm); }
 
 Plot error_along_path(const Inputs& in) {
-  Plot p{kPlotIds[0], "ND and classical contouring error along the path, original and compensated program "
-                   "(each bucket of samples shown by its largest value; logarithmic scale)", {}, 900, 560};
+  Plot p{kPlotIds[0], "ND and classical contouring error of the original and the compensated program, against "
+                      "time (left) and against the place along the programmed path (right: the two programs' "
+                      "cycle times differ, their paths do not); each bucket of samples shown by its largest "
+                      "value; logarithmic scale", {}, 1200, 620};
   auto floor = [](double v) { return std::max(v, kLogFloorUm); };
   for (const auto& [name, run] : {std::pair{"o", &in.before}, std::pair{"c", &in.after}}) {
     const Run& r = *run;
-    p.script += series(fmt::format("nd_{}", name), r, [&](std::size_t k) { return floor(nd_um(r, k)); });
-    p.script += series(fmt::format("cl_{}", name), r, [&](std::size_t k) { return floor(classic_um(r, k)); });
+    for (const auto& [x, axis] : {std::pair{&r.t, "t"}, std::pair{&r.along, "s"}}) {
+      p.script += series(fmt::format("nd_{}_{}", name, axis), *x, [&](std::size_t k) { return floor(nd_um(r, k)); });
+      p.script += series(fmt::format("cl_{}_{}", name, axis), *x, [&](std::size_t k) { return floor(classic_um(r, k)); });
+    }
   }
   const comp::Iteration &a = in.before.measured.figures, &b = in.after.measured.figures;
+  p.script += "set multiplot layout 2,2\nset logscale y\nset format y '%g'\nset grid\nset key top right\n";
+  for (const auto& [error, label, before, after] :
+       {std::tuple{"nd", "ND error [µm]", a.nd_max, b.nd_max}, std::tuple{"cl", "classical error [µm]", a.classic_max, b.classic_max}}) {
+    for (const auto& [axis, xlabel] : {std::pair{"t", "time [s]"}, std::pair{"s", "along the programmed path [mm]"}}) {
+      p.script += fmt::format(
+          "set ylabel '{0}'\nset xlabel '{1}'\n"
+          "plot ${2}_o_{3} with lines lw 1.2 lc rgb '{4}' title {6}, ${2}_c_{3} with lines lw 1.2 lc rgb '{5}' title {7}\n",
+          label, xlabel, error, axis, kOriginalColour, kCompensatedColour, gp_string("original, MAX " + um(before)),
+          gp_string("compensated, MAX " + um(after)));
+    }
+  }
+  p.script += "unset multiplot\n";
+  return p;
+}
+
+/// The programmed path and both programs' actual tool tips, their deviation from it magnified
+/// alike, in the plane of the path's two largest extents.
+Plot overlay(const Inputs& in) {
+  const Run &o = in.before, &c = in.after;
+  // The plane: the two axes of the largest extent of the original's tool tips.
+  est::Vec3 lo = est::Vec3::Constant(INFINITY), hi = -lo;
+  for (const est::Vec3& q : o.measured.samples.actual) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  const est::Vec3 extent = hi - lo;
+  int drop = 0;  // the axis left out
+  for (int k = 1; k < 3; ++k) drop = extent[k] < extent[drop] ? k : drop;
+  const int u = drop == 0 ? 1 : 0, v = drop == 2 ? 1 : 2;
+  double worst = 0;
+  for (const auto& e : o.measured.estimate.samples) worst = std::max(worst, e.classic);
+  const double gain = worst > 0 ? std::max(1.0, 0.1 * std::max(extent[u], extent[v]) / worst) : 1.0;
+  Plot p{kPlotIds[1], fmt::format("Programmed path (dashed) and the actual tool tip of the original and the "
+                                  "compensated program, each one's distance from the path magnified {:.0f} times "
+                                  "alike (the classical error), seen along {}", gain, "xyz"[drop]),
+         {}, 900, 700};
+  auto path = [&](const std::string& name, const Run& r, bool programmed) {
+    const auto& s = r.measured.samples.actual;
+    const auto& e = r.measured.estimate.samples;
+    const std::size_t per = std::max<std::size_t>(1, (s.size() + kPathPoints - 1) / kPathPoints);
+    std::string d = fmt::format("${} << EOD\n", name);
+    for (std::size_t a = 0; a < s.size(); a += per) {
+      std::size_t k = a;  // the bucket's largest deviation: no peak is lost
+      for (std::size_t j = a; j < std::min(s.size(), a + per); ++j) k = e[j].classic > e[k].classic ? j : k;
+      if (a > 0 && r.along[a] < r.along[a - per] - 1.0) d += "\n";  // another run of the path
+      const est::Vec3 foot = s[k] + e[k].classic_e;  // the nearest point of the programmed path
+      const est::Vec3 q = programmed ? foot : est::Vec3(foot - gain * e[k].classic_e);
+      d += fmt::format("{:.4f} {:.4f}\n", q[u], q[v]);
+    }
+    return d + "EOD\n";
+  };
+  p.script = path("programmed", o, true) + path("o", o, false) + path("c", c, false);
   p.script += fmt::format(
-      "set multiplot layout 2,1\nset logscale y\nset format y '%g'\nset grid\nset key outside right top vertical\n"
-      "set ylabel 'ND error [µm]'\nset xlabel 'time [s]'\n"
-      "plot $nd_o with lines lw 1.2 lc rgb '{0}' title {2}, $nd_c with lines lw 1.2 lc rgb '{1}' title {3}\n"
-      "set ylabel 'classical error [µm]'\n"
-      "plot $cl_o with lines lw 1.2 lc rgb '{0}' title {4}, $cl_c with lines lw 1.2 lc rgb '{1}' title {5}\n"
-      "unset multiplot\n",
-      kOriginalColour, kCompensatedColour, gp_string("original, MAX " + um(a.nd_max)),
-      gp_string("compensated, MAX " + um(b.nd_max)), gp_string("original, MAX " + um(a.classic_max)),
-      gp_string("compensated, MAX " + um(b.classic_max)));
+      "set size ratio -1\nset grid\nset key outside bottom center horizontal\nset xlabel '{0} [mm]'\nset ylabel '{1} [mm]'\n"
+      "plot $o with lines lw 1.5 lc rgb '{2}' title {4}, $c with lines lw 1.5 lc rgb '{3}' title {5}, "
+      "$programmed with lines lw 1 dt 2 lc rgb 'black' title 'programmed'\n",
+      "xyz"[u], "xyz"[v], kOriginalColour, kCompensatedColour,
+      gp_string("original, MAX " + um(o.measured.figures.classic_max)),
+      gp_string("compensated, MAX " + um(c.measured.figures.classic_max)));
   return p;
 }
 
@@ -106,7 +159,7 @@ std::string chromatogram_panel(const std::string& name, const std::string& title
 }
 
 Plot chromatogram(const Inputs& in) {
-  Plot p{kPlotIds[1], "Actual tool-tip path coloured by its ND error, original (left) and compensated "
+  Plot p{kPlotIds[2], "Actual tool-tip path coloured by its ND error, original (left) and compensated "
                          "(right), each on its own colour scale; the numbers mark the worst places (table below)",
          {}, 1100, 520};
   p.script =
@@ -121,7 +174,7 @@ Plot chromatogram(const Inputs& in) {
 }
 
 Plot convergence(const nlohmann::json& iterations, std::size_t best) {
-  Plot p{kPlotIds[2], "Convergence of the compensation: the predicted errors of each iteration (0: the original "
+  Plot p{kPlotIds[3], "Convergence of the compensation: the predicted errors of each iteration (0: the original "
                         "program); the dashed line marks the iteration written",
          {}, 900, 400};
   p.script = "$it << EOD\n";
@@ -150,7 +203,7 @@ Plot following_error(const Inputs& in) {
   const kin::Machine& m = in.machine;
   bool rotary = false;
   for (int a = 0; a < kin::kAxisCount; ++a) rotary = rotary || (m.has_axis[a] && kin::is_rotary(a));
-  Plot p{kPlotIds[3], "Following error (command - actual) of each axis, original (top) and compensated (bottom) "
+  Plot p{kPlotIds[4], "Following error (command - actual) of each axis, original (top) and compensated (bottom) "
                       "program; each bucket of samples shown by its largest magnitude",
          {}, 1000, 620};
   p.script = fmt::format("set multiplot layout 2,{}\nset grid\nset key outside right top vertical\nset xlabel 'time [s]'\n",
@@ -171,7 +224,7 @@ Plot following_error(const Inputs& in) {
         if (!m.has_axis[a] || kin::is_rotary(a) != want_rotary) continue;
         const std::string block = fmt::format("f_{}{}", name, kin::kAxisLetters[a]);
         const double scale = want_rotary ? 1e3 / units::kRadPerDeg : 1e3;  // mdeg | µm
-        p.script += series(block, r, [&](std::size_t k) { return scale * r.following[k][a]; });
+        p.script += series(block, r.t, [&](std::size_t k) { return scale * r.following[k][a]; });
         plot += fmt::format("{}${} with lines lw 1.2 title '{}'", plot.empty() ? "plot " : ", ", block,
                             kin::kAxisLetters[a]);
       }
@@ -185,7 +238,7 @@ Plot following_error(const Inputs& in) {
 }
 
 Plot corrections(const Inputs& in) {
-  Plot p{kPlotIds[4], "Correction of each block of the compensated program (from ndcomp diff): the tool tip's "
+  Plot p{kPlotIds[5], "Correction of each block of the compensated program (from ndcomp diff): the tool tip's "
                         "displacement and the tool axis' turn at each changed move's end; inserted blocks marked "
                         "on the axis",
          {}, 1000, 460};
@@ -226,7 +279,7 @@ Plot corrections(const Inputs& in) {
 }  // namespace
 
 std::vector<Plot> plots(const Inputs& in) {
-  std::vector<Plot> out{error_along_path(in), chromatogram(in)};
+  std::vector<Plot> out{error_along_path(in), overlay(in), chromatogram(in)};
   if (in.compensation.is_object() && in.compensation.contains("iterations")) {
     out.push_back(convergence(in.compensation["iterations"], in.compensation.value("best", std::size_t{0})));
   }

@@ -9,6 +9,23 @@
 
 namespace ndcomp::report {
 
+namespace {
+
+/// Run::along of a measurement.
+std::vector<double> places_along(const est::IdealPath& ideal, const est::Estimate& e) {
+  std::vector<double> run_start(ideal.runs() + 1, 0.0);
+  for (std::uint32_t k = 0; k < ideal.runs(); ++k) run_start[k + 1] = run_start[k] + ideal.run_length(k);
+  std::vector<double> out;
+  out.reserve(e.samples.size());
+  for (const est::SampleError& s : e.samples) {
+    const est::PathPosition p = ideal.position(s.foot);
+    out.push_back(run_start[p.run] + p.s);
+  }
+  return out;
+}
+
+}  // namespace
+
 Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                       const est::IdealPath& ideal) {
   Run r;
@@ -19,6 +36,7 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
   });
   if (!measured) return Error{measured.error()};
   r.measured = std::move(*measured);
+  r.along = places_along(ideal, r.measured.estimate);
   r.source = "predicted on " + m.name;
   r.worst = worst_places(r, kWorstPlaces);
   return r;
@@ -62,6 +80,7 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
   }
   if (auto moves = est::require_motion(samples, trace.file); !moves) return Error{moves.error()};
   r.measured = comp::measure_samples(ideal, std::move(samples), trace.t.back() - trace.t.front());
+  r.along = places_along(ideal, r.measured.estimate);
   r.source = "measured: " + trace.file;
   r.worst = worst_places(r, kWorstPlaces);
   return r;

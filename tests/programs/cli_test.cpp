@@ -828,7 +828,7 @@ TEST_F(Cli, ProgressLineOnlyOnATerminalAndNeverWhenQuiet) {
   const std::string report = fmt::format("report --original '{0}' --compensated '{0}' -o '{1}'", path("p.nc"), path("r.html"));
   shown = on_terminal(report);
   EXPECT_NE(shown.find("\rreport: measuring the original program\033[K"), std::string::npos) << shown;
-  EXPECT_NE(shown.find(fmt::format("\rreport: [{:24}]   0 % 0 of 4 plots\033[K", "")), std::string::npos) << shown;
+  EXPECT_NE(shown.find(fmt::format("\rreport: [{:24}]   0 % 0 of 5 plots\033[K", "")), std::string::npos) << shown;
   EXPECT_EQ(on_terminal(report + " --quiet").find("report: "), std::string::npos);
   // Not a terminal (the other tests): no progress line, the summary alone.
   const RunResult r = ndcomp(fmt::format("simulate examples/s-path.nc -o '{}'", path("v.csv")));

@@ -29,7 +29,7 @@ python3 - "$work" <<'PY'
 import re, struct, sys, zlib
 from pathlib import Path
 work = Path(sys.argv[1])
-plots = ["errors", "chromatogram", "convergence", "following", "corrections"]
+plots = ["errors", "overlay", "chromatogram", "convergence", "following", "corrections"]
 
 dom = (work / "dom.html").read_text()
 for p in plots:

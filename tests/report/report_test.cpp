@@ -9,6 +9,7 @@
 #include <set>
 
 #include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/predictor/path.hpp"
 #include "ndcomp/report/report.hpp"
 #include "test_support.hpp"
 
@@ -82,6 +83,24 @@ TEST(Report, PredictionsAreMeasuredAsTheCompensatorMeasures) {
   EXPECT_NEAR(s.after->measured.figures.nd_max, written.nd_max, 1e-4);
   EXPECT_NEAR(s.before->measured.figures.nd_max, s.compensation.iterations[0].nd_max, 1e-12);
   EXPECT_EQ(s.before->t.size(), s.before->measured.estimate.samples.size());
+  // Each sample's place along the programmed path: from 0 to the path's length (its tool tips'
+  // polyline, summed here), in step with the tool (both programs alike, whatever their times);
+  // within 0.1 mm at the ends: the foot is that of the sample under the best-fit placement,
+  // which moves the original's path by up to 0.2 mm (measured: 0.038 mm short at the end).
+  const auto path = pred::build_path(s.original.parsed.program, s.original.tp(), s.machine);
+  const pred::ProgrammedPath programmed = pred::programmed_path(s.machine, *path);
+  double length = 0;
+  for (std::size_t i = 1; i < programmed.tips.size(); ++i) {
+    if (!std::binary_search(programmed.breaks.begin(), programmed.breaks.end(), i)) length += (programmed.tips[i] - programmed.tips[i - 1]).norm();
+  }
+  for (const report::Run* r : {s.before.get(), s.after.get()}) {
+    ASSERT_EQ(r->along.size(), r->t.size());
+    EXPECT_LT(r->along.front(), 0.1);
+    EXPECT_NEAR(r->along.back(), length, 0.1);
+    double back = 0;  // the farthest a sample's place falls behind the one before
+    for (std::size_t k = 1; k < r->along.size(); ++k) back = std::max(back, r->along[k - 1] - r->along[k]);
+    EXPECT_LT(back, 0.01);
+  }
   EXPECT_EQ(s.after->following.size(), s.after->measured.estimate.samples.size());
 }
 
@@ -103,7 +122,7 @@ TEST(Report, EveryPlotRendersAsSvgAndPng) {
     ASSERT_TRUE(png) << png.error();
     EXPECT_EQ(png->substr(0, 8), "\x89PNG\r\n\x1a\n") << p.id;
   }
-  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "chromatogram", "convergence", "following", "corrections"}));
+  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "overlay", "chromatogram", "convergence", "following", "corrections"}));
   // A long summary is plotted with gnuplot's own tics (one per iteration took minutes over
   // 100,000 iterations).
   nlohmann::json many = summary;
@@ -116,7 +135,7 @@ TEST(Report, EveryPlotRendersAsSvgAndPng) {
   // Without the compensation's summary there is no convergence to show.
   ids.clear();
   for (const report::Plot& p : report::plots(s.inputs())) ids.push_back(p.id);
-  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "chromatogram", "following", "corrections"}));
+  EXPECT_EQ(ids, (std::vector<std::string>{"errors", "overlay", "chromatogram", "following", "corrections"}));
 }
 
 TEST(Report, GnuplotMissingOrFailingIsAClearError) {

@@ -34,6 +34,10 @@ inline constexpr std::size_t kWorstPlaces = 5;
 struct Run {
   comp::Measurement measured;
   std::vector<double> t;                    ///< [s]
+  /// Where each sample lies along the original program's path [mm from its start, feed runs
+  /// end to end]: its foot on the ideal path (the two programs' cycle times differ, their paths
+  /// do not).
+  std::vector<double> along;
   std::vector<std::uint32_t> line;          ///< source line of the block commanding it
   std::vector<kin::JointVector> following;  ///< command - actual [mm | rad]; empty: not known
   std::string source;  ///< "predicted on <machine>" or "measured: <trace file>"
@@ -91,7 +95,7 @@ struct Plot {
 };
 
 /// Every plot the page can have, by id (the --png file stems), in page order.
-inline constexpr std::array<const char*, 5> kPlotIds{"errors", "chromatogram", "convergence", "following",
+inline constexpr std::array<const char*, 6> kPlotIds{"errors", "overlay", "chromatogram", "convergence", "following",
                                                      "corrections"};
 
 /// Every plot of the page, in page order.
