@@ -100,6 +100,20 @@ bool distinct_outputs(const std::string& command, const std::vector<NamedOutput>
   return true;
 }
 
+std::optional<est::DesignCurve> load_design_curve(const std::string& file) {
+  const auto text = read_file(file);
+  if (!text) {
+    report(text.error());
+    return std::nullopt;
+  }
+  auto curve = est::read_design_curve(file, *text);
+  if (!curve) {
+    report(curve.error());
+    return std::nullopt;
+  }
+  return std::move(*curve);
+}
+
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name) {
   kin::MachineResult r = kin::load_machine(path_or_name);
   for (const auto& d : r.diagnostics) report(d.format());

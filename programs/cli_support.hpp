@@ -8,6 +8,7 @@
 #include <string>
 
 #include "ndcomp/core/files.hpp"
+#include "ndcomp/estimator/design_curve.hpp"
 #include "ndcomp/kinematics/machine.hpp"
 #include "ndcomp/parser/program.hpp"
 #include "ndcomp/parser/resolve.hpp"
@@ -47,6 +48,9 @@ struct ReadOptions {
   /// The resolver's options, the tool table read (an error names the file and line).
   [[nodiscard]] Expected<nc::ResolveOptions> resolve_options() const;
 };
+
+/// The design curve of `--ideal FILE`, or nullopt after printing why.
+std::optional<est::DesignCurve> load_design_curve(const std::string& file);
 
 struct LoadedProgram {
   nc::Program program;

@@ -29,6 +29,7 @@ Runner add_compensate_command(CLI::App& app) {
     bool tip_only = false;
     bool quiet = false;
     bool json = false;
+    std::string ideal;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -67,13 +68,18 @@ Runner add_compensate_command(CLI::App& app) {
   cmd->add_flag("--invert-tracking", o->settings.invert_tracking,
                 "Move each point by the whole tracking error (lag along the path included) instead of the "
                 "contour error: for comparison");
+  cmd->add_option("--ideal", o->ideal,
+                  "Design curve CSV (x, y, z [mm] of the tool tip in the workpiece frame, optionally the tool axis i, "
+                  "j, k and a run number): every prediction is measured against it instead of the program's own "
+                  "geometry; without i, j, k the tool axis is left as programmed (as --tip-only)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--summary", o->summary, "Summary JSON");
   add_json_flag(*cmd, o->json, o->output);
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table");
   o->read.add_to(*cmd);
   return [o]() {
     if (!distinct_outputs("compensate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
-    auto out = open_outputs(o->output, o->summary, {o->program, o->machine});
+    auto out = open_outputs(o->output, o->summary, {o->program, o->machine, o->ideal});
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -85,6 +91,14 @@ Runner add_compensate_command(CLI::App& app) {
                                                       : comp::Objective::kPart;
     o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
     o->settings.correct_orientation = !o->tip_only;
+    std::optional<est::IdealPath> design;
+    if (!o->ideal.empty()) {
+      const auto curve = load_design_curve(o->ideal);
+      if (!curve) return kExitBadInput;
+      design.emplace(curve->tips, curve->axes, est::IdealPathOptions{}, curve->breaks);
+      o->settings.ideal = &*design;
+      if (curve->axes.empty()) o->settings.correct_orientation = false;  // no tool axis to turn towards
+    }
     const auto c = [&] {
       Progress progress("compensate", o->quiet);  // erased before anything else is printed
       // The bar counts predictions as if all were made; the run may end sooner.
@@ -98,8 +112,9 @@ Runner add_compensate_command(CLI::App& app) {
       return kExitBadInput;
     }
     // A program that could not be improved is written back unchanged, byte for byte.
-    const std::string text = c->best == 0 ? loaded->program.source : comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
-                             kVersion, machine->name, o->objective, o->tip_only ? " (tool tip only)" : "", o->settings.gain,
+    const std::string text = c->best == 0 ? loaded->program.source : comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
+                             kVersion, machine->name, o->objective, o->settings.correct_orientation ? "" : " (tool tip only)",
+                             o->ideal.empty() ? "" : ", ideal " + o->ideal, o->settings.gain,
                              o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)});
     // The corrected program must read back cleanly; anything else is a defect of ours.
     const nc::ParseResult again = nc::parse(o->output + " (corrected, not written)", text);

@@ -26,6 +26,7 @@ Runner add_estimate_command(CLI::App& app) {
   struct Options {
     std::string trace;
     std::string program;
+    std::string ideal;
     std::string machine = kin::kDefaultMachine;
     std::string output;
     std::string summary;
@@ -45,6 +46,11 @@ Runner add_estimate_command(CLI::App& app) {
   cmd->add_option("--program", o->program, "Original NC program: its own geometry (lines and arcs as "
                                            "the interpolator moves them) is the ideal path (default: "
                                            "the trace's command)");
+  cmd->add_option("--ideal", o->ideal,
+                  "Design curve CSV (x, y, z [mm] of the tool tip in the workpiece frame, optionally i, j, k and "
+                  "run): the ideal path instead of the program's geometry or the trace's command (--program then "
+                  "only says which samples are rapids); without i, j, k the orientation error is against +z")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name (for "
                                               "--program and for traces without tool-tip columns)")
       ->capture_default_str();
@@ -62,7 +68,7 @@ Runner add_estimate_command(CLI::App& app) {
   o->read.add_to(*cmd);
   return [o]() {
     if (!distinct_outputs("estimate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
-    auto out = open_outputs(o->output, o->summary, {o->trace, o->program, o->machine});
+    auto out = open_outputs(o->output, o->summary, {o->trace, o->program, o->machine, o->ideal});
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -128,6 +134,13 @@ Runner add_estimate_command(CLI::App& app) {
       source = o->program;
     } else {
       ideal = *command;
+    }
+    if (!o->ideal.empty()) {
+      auto curve = load_design_curve(o->ideal);
+      if (!curve) return kExitBadInput;
+      ideal = {std::move(curve->tips), std::move(curve->axes)};
+      breaks = std::move(curve->breaks);
+      source = o->ideal;
     }
     const est::IdealPath path(ideal.tips, ideal.axes, {}, breaks);
     est::EstimateOptions options;

@@ -15,7 +15,7 @@ namespace ndcomp::cli {
 
 Runner add_report_command(CLI::App& app) {
   struct Options {
-    std::string original, compensated, compensation, original_trace, compensated_trace;
+    std::string original, compensated, compensation, original_trace, compensated_trace, ideal;
     std::string machine = kin::kDefaultMachine;
     std::string output, png;
     bool quiet = false;
@@ -34,6 +34,10 @@ Runner add_report_command(CLI::App& app) {
                   "A measured trace (or log) of the original program on the machine, in place of its prediction");
   cmd->add_option("--compensated-trace", o->compensated_trace,
                   "A measured trace (or log) of the compensated program, in place of its prediction");
+  cmd->add_option("--ideal", o->ideal,
+                  "Design curve CSV (as compensate --ideal): both programs measured against it instead of the "
+                  "original's own geometry")
+      ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output, "The HTML page ('-' for standard output)")->required();
   cmd->add_option("--png", o->png, "Also write each plot as DIR/<plot>.png")->check(CLI::ExistingDirectory);
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");
@@ -67,7 +71,7 @@ Runner add_report_command(CLI::App& app) {
     // The page is opened first, so that a refused output is told before the work; every file is
     // committed only once all are written in full.
     const WriteOptions protect{.protected_inputs = {o->original, o->compensated, o->machine, o->compensation,
-                                                    o->original_trace, o->compensated_trace}};
+                                                    o->original_trace, o->compensated_trace, o->ideal}};
     std::vector<OutputFile> files;
     auto open = [&](const std::string& path) {
       auto file = OutputFile::open(path, protect);
@@ -82,6 +86,11 @@ Runner add_report_command(CLI::App& app) {
     if (!ideal) {
       report(ideal.error());
       return kExitBadInput;
+    }
+    if (!o->ideal.empty()) {
+      const auto curve = load_design_curve(o->ideal);
+      if (!curve) return kExitBadInput;
+      ideal = est::IdealPath(curve->tips, curve->axes, est::IdealPathOptions{}, curve->breaks);
     }
     // Each run from its measured trace where one is given, else predicted.
     auto run = [&](const LoadedProgram& p, const std::string& trace_file) -> Expected<report::Run> {

@@ -6,15 +6,20 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "ndcomp/core/files.hpp"
+#include "ndcomp/estimator/design_curve.hpp"
 #include "ndcomp/testpiece/testpiece.hpp"
 
 namespace ndcomp::cli {
+namespace {
+constexpr double kDesignChordMm = 1e-5;  // the design curve 100 times finer than the default program
+}  // namespace
 
 Runner add_testpiece_command(CLI::App& app) {
   struct Options {
     std::string piece;
     std::string machine = kin::kDefaultMachine;
     std::string output;
+    std::string ideal;
     testpiece::ProgramOptions program;
   };
   auto o = std::make_shared<Options>();
@@ -35,6 +40,9 @@ Runner add_testpiece_command(CLI::App& app) {
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Output program ('-' for standard output)")->required();
+  cmd->add_option("--write-ideal", o->ideal,
+                  "Also write the piece's design as a curve CSV for --ideal: the plunge, the curve within 0.00001 mm "
+                  "and the retract (x y z tool tip, i j k tool axis, workpiece frame)");
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -46,7 +54,21 @@ Runner add_testpiece_command(CLI::App& app) {
       report(fmt::format("ndcomp testpiece: error: {}", text.error()));
       return kExitBadInput;
     }
-    const auto written = write_file_atomically(o->output, *text, {.protected_inputs = {o->machine}});
+    if (!distinct_outputs("testpiece", {{"-o", o->output}, {"--write-ideal", o->ideal}})) return kExitUsage;
+    // Both files appear together, only once both are complete.
+    auto out = open_outputs(o->output, o->ideal, {o->machine});
+    if (!out) return kExitBadInput;
+    std::string curve;
+    if (!o->ideal.empty()) {
+      std::vector<est::Vec3> tips, axes;
+      for (const kin::ToolPose& p : testpiece::design_path(piece, o->program.clearance_mm, kDesignChordMm)) {
+        tips.push_back(p.tip);
+        axes.push_back(p.axis);
+      }
+      curve = est::design_curve_csv(tips, axes);
+    }
+    Expected<bool> written = out->main.write(*text);
+    if (written) written = out->commit(curve);
     if (!written) {
       report(written.error());
       return kExitBadInput;

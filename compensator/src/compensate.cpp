@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <string_view>
 
 #include "ndcomp/core/units.hpp"
@@ -232,6 +233,26 @@ std::optional<std::size_t> restoring_move(const nc::Toolpath& tp, const std::vec
   return j;
 }
 
+/// Each programmed point's place along the ideal path: its own vertex where the ideal path is
+/// the program's own (not the nearest point: a closed contour passes its start twice); on a
+/// design curve the nearest point walked to from the point before (from the nearest of the
+/// whole curve at the start of each feed run), for the same reason.
+std::vector<est::PathPosition> point_places(const est::IdealPath& ideal, const pred::ProgrammedPath& programmed,
+                                            bool own) {
+  std::vector<est::PathPosition> out(programmed.tips.size());
+  est::Foot foot;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (own) {
+      foot = ideal.vertex(i);
+    } else {
+      const bool run_start = i == 0 || std::binary_search(programmed.breaks.begin(), programmed.breaks.end(), i);
+      foot = run_start ? ideal.foot(programmed.tips[i]) : ideal.follow(programmed.tips[i], foot);
+    }
+    out[i] = ideal.position(foot);
+  }
+  return out;
+}
+
 /// The node at `fraction` of a move's segment, on the programmed path at `place`.
 Node node_on(const kin::Machine& m, const pred::Segment& g, double fraction, const est::PathPosition& place) {
   Node n;
@@ -353,7 +374,7 @@ emit::ProgramEdit corrected_words(const nc::Program& program, const nc::Toolpath
           if (std::fabs(cm.end[u] - reaches) > kSame) word(a);
         }
       }
-      if (pieces > 1 && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', 60 * cm.feed});
+      if (pieces > 1 && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back({'F', emit::inverse_time_word(cm.feed)});
       if (values.empty()) continue;
       if (n && n->fraction < 1) {
         edit.insert_after(mv.block - 1, mv.block, values);
@@ -432,10 +453,11 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
       options.correct_orientation && (programmed_axis(tp, kin::kA) || programmed_axis(tp, kin::kB) || programmed_axis(tp, kin::kC));
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
   if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
-  const est::IdealPath ideal = ideal_path(programmed);
-  // A program point's place along the ideal path: its own vertex, not the nearest point (a
-  // closed contour passes its start twice).
-  auto place_of = [&](std::size_t point) { return ideal.position(ideal.vertex(point)); };
+  std::optional<est::IdealPath> own;
+  if (!options.ideal) own.emplace(ideal_path(programmed));
+  const est::IdealPath& ideal = options.ideal ? *options.ideal : *own;
+  const std::vector<est::PathPosition> places = point_places(ideal, programmed, options.ideal == nullptr);
+  auto place_of = [&](std::size_t point) { return places[point]; };
 
   // One node at the end of every linear feed move (arcs keep their programmed geometry), in
   // program order; inserted nodes join them, sorted by (move, fraction). Only where the block
@@ -495,7 +517,7 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         if (nodes[k].fraction < 1) mv.flags &= ~nc::kStopAfter;
         if (mv.feed_mode == nc::FeedMode::kInverseTime && (nodes[k].fraction < 1 || from > 0)) {
           mv.feed /= nodes[k].fraction - from;  // the same time
-          mv.feed = emit::written_value(60 * mv.feed, styles.in_block(mv.block, 'F')) / 60;
+          mv.feed = emit::written_inverse_time(mv.feed, styles.in_block(mv.block, 'F'));
         }
         from = nodes[k].fraction;
         at.push_back(out.moves.size());

@@ -13,6 +13,15 @@ std::string Diagnostic::format() const {
   return fmt::format("{}:{}:{}: {}: {}", file, location.line, location.column, kind, message);
 }
 
+std::string format_all(const std::vector<Diagnostic>& diagnostics) {
+  std::string out;
+  for (const Diagnostic& d : diagnostics) {
+    if (!out.empty()) out += '\n';
+    out += d.format();
+  }
+  return out;
+}
+
 bool Diagnostics::seen(const std::string& file, SourceLocation at, const std::string& message) const {
   for (const Diagnostic& d : items_) {
     if (d.location.line == at.line && d.location.column == at.column && d.message == message &&

@@ -270,6 +270,12 @@ double written_target(int axis, double target, double start, WordModes modes, co
   return modes.incremental ? start + written : written;
 }
 
+double inverse_time_word(double per_second) { return per_second * units::kSecondsPerMinute; }
+
+double written_inverse_time(double per_second, const NumberStyle& style) {
+  return written_value(inverse_time_word(per_second), style) / units::kSecondsPerMinute;
+}
+
 std::string format_number(double value, const NumberStyle& style) {
   const int decimals = std::clamp(style.decimals, 0, 9);
   const double rounded = written_value(value, style);

@@ -60,14 +60,7 @@ void TraceWriter::add(const TraceSample& s) {
 Expected<Trace> read_trace(const std::string& file, std::string_view text,
                            const TraceRequirements& needs) {
   CsvResult csv = parse_csv(file, text);
-  if (!csv.table) {
-    std::string message;
-    for (const Diagnostic& d : csv.diagnostics) {
-      if (!message.empty()) message += '\n';
-      message += d.format();
-    }
-    return Error{message};
-  }
+  if (!csv.table) return Error{format_all(csv.diagnostics)};
   const CsvTable& table = *csv.table;
   Trace trace;
   trace.file = file;

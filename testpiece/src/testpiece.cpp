@@ -105,6 +105,23 @@ std::vector<CurvePoint> sample(const TestPiece& piece, double chord_tolerance_mm
   return out;
 }
 
+namespace {
+/// The pose `clearance_mm` up its tool axis: where the approach starts and the retract ends.
+kin::ToolPose lifted_by(const kin::ToolPose& pose, double clearance_mm) {
+  kin::ToolPose p = pose;
+  p.tip += clearance_mm * pose.axis;
+  return p;
+}
+}  // namespace
+
+std::vector<kin::ToolPose> design_path(const TestPiece& piece, double clearance_mm, double chord_tolerance_mm) {
+  const std::vector<CurvePoint> points = sample(piece, chord_tolerance_mm);
+  std::vector<kin::ToolPose> out{lifted_by(points.front().pose, clearance_mm)};
+  for (const CurvePoint& p : points) out.push_back(p.pose);
+  out.push_back(lifted_by(points.back().pose, clearance_mm));
+  return out;
+}
+
 Expected<std::string> program(const TestPiece& piece, const kin::Machine& machine,
                               const ProgramOptions& o) {
   const std::vector<CurvePoint> points = sample(piece, o.chord_tolerance_mm);
@@ -119,11 +136,7 @@ Expected<std::string> program(const TestPiece& piece, const kin::Machine& machin
     joints.push_back(s->q);
     return std::nullopt;
   };
-  auto lifted = [&](const kin::ToolPose& pose) {
-    kin::ToolPose p = pose;
-    p.tip += o.clearance_mm * pose.axis;
-    return p;
-  };
+  auto lifted = [&](const kin::ToolPose& pose) { return lifted_by(pose, o.clearance_mm); };
   // Start the rotary axes at the nearest turn to zero: solve the first point from zero.
   if (auto e = solve(lifted(points.front().pose), 0)) return Error{*e};
   for (const auto& pt : points) {

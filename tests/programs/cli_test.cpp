@@ -599,6 +599,55 @@ TEST_F(Cli, ToolTableFromTheMachineFileOrToolsFile) {
   EXPECT_FALSE(fs::exists(path("e.csv")));
 }
 
+TEST_F(Cli, DesignCurveOfATestPieceIsTheIdealPathOfEstimateAndCompensate) {
+  // testpiece writes the S-path's design (plunge, curve, retract) beside its program; the curve
+  // is the README's: the bottom guide curve z = 0, y = 30 sin(2 pi u), x = 180 (u - 1/2).
+  RunResult r = ndcomp(fmt::format("testpiece s-path -o '{}' --write-ideal '{}'", path("s.nc"), path("s.csv")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(test::slurp(path("s.nc")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc"));
+  const auto rows = lines_of(test::slurp(path("s.csv")));
+  ASSERT_GT(rows.size(), 1000u);
+  EXPECT_EQ(rows[0], "x,y,z,i,j,k");
+  double off = 0;
+  for (std::size_t k = 2; k + 1 < rows.size(); ++k) {  // without the plunge's and the retract's ends
+    double x, y, z;
+    ASSERT_EQ(std::sscanf(rows[k].c_str(), "%lf,%lf,%lf", &x, &y, &z), 3) << rows[k];
+    const double u = x / 180 + 0.5;
+    off = std::max({off, std::fabs(z), std::fabs(y - 30 * std::sin(2 * std::numbers::pi * u))});
+  }
+  EXPECT_LT(off, 1e-6);
+  // estimate against it: within the program's 1 um chord of its own geometry.
+  ASSERT_EQ(ndcomp(fmt::format("simulate '{}' -o '{}'", path("s.nc"), path("t.csv"))).code, 0);
+  auto nd_max = [&](const std::string& ideal) {
+    const RunResult e = ndcomp(fmt::format("estimate '{}' --program '{}' {} --final -o '{}' --json", path("t.csv"),
+                                           path("s.nc"), ideal, path("e.csv")));
+    EXPECT_EQ(e.code, 0) << e.err;
+    return nlohmann::json::parse(e.out)["nd_mm"]["max"].get<double>();
+  };
+  const double own = nd_max(""), design = nd_max(fmt::format("--ideal '{}'", path("s.csv")));
+  EXPECT_NEAR(design, own, 1e-3);
+  EXPECT_NE(design, own);
+  // compensate against it: never worse, and the written program cut >= 95 % against the curve.
+  r = ndcomp(fmt::format("compensate '{}' --ideal '{}' -o '{}' --json", path("s.nc"), path("s.csv"), path("c.nc")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& first = j["iterations"][0];
+  const auto& written = j["iterations"][j["best"].get<std::size_t>()];
+  EXPECT_NEAR(first["nd_max_mm"].get<double>(), design, 1e-6);  // the trace CSV rounds the samples
+  EXPECT_LT(written["nd_max_mm"].get<double>(), 0.05 * first["nd_max_mm"].get<double>());
+  EXPECT_LT(written["classic_max_mm"].get<double>(), 0.05 * first["classic_max_mm"].get<double>());
+  EXPECT_NE(test::slurp(path("c.nc")).find(fmt::format(", ideal {},", path("s.csv"))), std::string::npos);
+  // report against it: the figures compensate gave.
+  r = ndcomp(fmt::format("report --original '{}' --compensated '{}' --ideal '{}' -q -o '{}'", path("s.nc"), path("c.nc"),
+                         path("s.csv"), path("r.html")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string page = test::slurp(path("r.html"));
+  for (const auto* it : {&first, &written}) {
+    const std::string figure = fmt::format("ND MAX {:.2f} µm", 1e3 * (*it)["nd_max_mm"].get<double>());
+    EXPECT_NE(page.find(figure), std::string::npos) << figure;
+  }
+}
+
 TEST_F(Cli, SimulateRefusesBadInputWithoutWritingAnything) {
   struct Case {
     std::string args;

@@ -41,6 +41,9 @@ struct NeverWorse {
 struct CompensateOptions {
   Objective objective = Objective::kPart;
   NeverWorse never_worse;
+  /// The design curve (`--ideal`): every prediction is measured against it in place of the
+  /// program's own geometry (the caller keeps it); nullptr: the program's own.
+  const est::IdealPath* ideal = nullptr;
   int iterations = 8;
   double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
   double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a much worse one)

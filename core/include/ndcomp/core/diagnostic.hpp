@@ -26,6 +26,9 @@ struct Diagnostic {
   [[nodiscard]] std::string format() const;
 };
 
+/// Each diagnostic formatted, one per line (no line end after the last).
+std::string format_all(const std::vector<Diagnostic>& diagnostics);
+
 /// Collects diagnostics up to a bound on errors, after which it records one final error and
 /// refuses further ones (CAMotics `maxErrors`): a broken file must not produce a flood. A
 /// diagnostic identical to an earlier one (a block executed again by a subprogram loop) is

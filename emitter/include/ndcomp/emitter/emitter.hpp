@@ -113,6 +113,11 @@ double axis_word(int axis, double target, double start, WordModes modes);
 /// Where that word, written in `style`, takes the axis (mm or rad): `target` rounded as written.
 double written_target(int axis, double target, double start, WordModes modes, const NumberStyle& style);
 
+/// The F word of an inverse-time (G93) feed of `per_second` blocks per second: per minute.
+double inverse_time_word(double per_second);
+/// That feed as its word written in `style` gives it [1/s].
+double written_inverse_time(double per_second, const NumberStyle& style);
+
 /// The program's text with `edit` applied.
 std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
 

@@ -60,6 +60,11 @@ Expected<std::string> program(const TestPiece& piece,
                               const kin::Machine& machine,
                               const ProgramOptions& options);
 
+/// The poses a program of the piece cuts along, as its design (`testpiece --write-ideal`, for
+/// `--ideal`): the plunge from the clearance point along the tool axis, the curve sampled within
+/// `chord_tolerance_mm`, the retract.
+std::vector<kin::ToolPose> design_path(const TestPiece& piece, double clearance_mm, double chord_tolerance_mm);
+
 /// Decimals of the emitted words: 1e-7 mm and 1e-8 deg keep the rounding of the program below
 /// 1e-6 mm at the tool tip and 1e-9 rad in the tool axis (two rotary words at 1e-7 deg could
 /// add up to 1.2e-9 rad), so that the test piece adds no error of its own to the study.
