@@ -502,13 +502,15 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
         nc::Move mv = tp.moves[i];
         auto q = corrected_axes(m, tp, mv, nodes[k]);
         if (!q) return Error{fmt::format("{}: error: the corrected point is out of reach: {}", where(nodes[k]), q.error())};
-        const bool corrected = nodes[k].fraction < 1 || !nodes[k].correction.isZero() || !nodes[k].turn.isZero();
-        if (corrected) mv.end = move_end(m, tp, mv, nodes[k], *q);
+        // A point left where it is keeps its programmed end to the last digit (an expression's
+        // value may have more digits than its letter's style; no word is written for it).
+        const bool moved = nodes[k].fraction < 1 || !nodes[k].correction.isZero() || !nodes[k].turn.isZero();
+        if (moved) mv.end = move_end(m, tp, mv, nodes[k], *q);
         // As the corrected program will read: each written value rounded as it is written (an
         // increment under G91, from the piece before).
         const nc::AxisVector& start = out.moves.empty() ? tp.start : out.moves.back().end;
         for (int a = 0; a < kin::kAxisCount; ++a) {
-          if (!corrected || !written_axis(tp, nodes[k], a)) continue;
+          if (!moved || !written_axis(tp, nodes[k], a)) continue;
           double& v = mv.end[static_cast<std::size_t>(a)];
           v = emit::written_target(a, v, start[static_cast<std::size_t>(a)], word_modes(mv),
                                    styles.in_block(mv.block, kin::kAxisLetters[a]));
