@@ -330,14 +330,19 @@ class Reader {
     }
   }
 
-  void interpolator(const toml::table& root, Machine& m) {
-    const toml::node* n = root.get("interpolator");
-    if (!n) return;  // defaults
+  /// The optional top-level table `key`: nullptr where it is absent (defaults hold) or, with an
+  /// error "key: must be <what>", not a table.
+  const toml::table* section(const toml::table& root, std::string_view key, std::string_view what) {
+    const toml::node* n = root.get(key);
+    if (!n) return nullptr;
     const toml::table* t = n->as_table();
-    if (!t) {
-      error(where(*n), "interpolator: must be a table");
-      return;
-    }
+    if (!t) error(where(*n), fmt::format("{}: must be {}", key, what));
+    return t;
+  }
+
+  void interpolator(const toml::table& root, Machine& m) {
+    const toml::table* t = section(root, "interpolator", "a table");
+    if (!t) return;
     allow_keys(*t, "interpolator.", {"period", "servo_period", "lookahead", "acceleration_filter",
                                      "jerk_filter", "corner_angle", "in_position", "block_time"});
     auto& s = m.interpolator;
@@ -397,13 +402,8 @@ class Reader {
   /// M30, M48, M49, M60, M98, M99) keep their meaning and cannot be mapped; a code in both lists
   /// is an error.
   void dialect(const toml::table& root, Machine& m) {
-    const toml::node* n = root.get("dialect");
-    if (!n) return;
-    const toml::table* t = n->as_table();
-    if (!t) {
-      error(where(*n), "dialect: must be a table");
-      return;
-    }
+    const toml::table* t = section(root, "dialect", "a table");
+    if (!t) return;
     allow_keys(*t, "dialect.", {"rtcp_on", "rtcp_off"});
     for (auto [key, codes] : {std::pair{"rtcp_on", &m.dialect.rtcp_on}, std::pair{"rtcp_off", &m.dialect.rtcp_off}}) {
       const toml::node* list = t->get(key);
@@ -438,13 +438,8 @@ class Reader {
 
   /// `[tools]`: `T1 = { length = 100.0 }` per tool [mm], the machine's tool table.
   void tools(const toml::table& root, Machine& m) {
-    const toml::node* n = root.get("tools");
-    if (!n) return;
-    const toml::table* t = n->as_table();
-    if (!t) {
-      error(where(*n), "tools: must be a table of tools (T1 = { length = 100.0 })");
-      return;
-    }
+    const toml::table* t = section(root, "tools", "a table of tools (T1 = { length = 100.0 })");
+    if (!t) return;
     for (const auto& [key, node] : *t) {
       const std::string name(key.str());
       const bool numbered = name.size() > 1 && name.size() <= 6 && name[0] == 'T' &&

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -947,6 +948,8 @@ class Resolver {
     if (const auto& m = m_group(MGroup::kSpindle); m && m->code != 19) spindle_ = m->code;
     if (m_group(MGroup::kToolChange)) {
       tool_ = next_tool_;
+      spindle_tool_mm_ = o_.tool_table.empty() || tool_ == 0 ? std::numeric_limits<double>::quiet_NaN()
+                                                              : tool_length(tool_, 0);
       stops = true;
     }
     for (const Located& m : w_.m) {
@@ -1561,10 +1564,8 @@ class Resolver {
     f.work_offset = static_cast<std::uint16_t>(work_offset_);
     f.tool = static_cast<std::uint16_t>(std::clamp(tool_, 0, 65535));
     f.length_offset = static_cast<std::uint16_t>(std::clamp(length_offset_, 0, 65535));
-    if (!o_.tool_table.empty()) {
-      if (tool_ != 0) f.tool_length_mm = tool_length(tool_, 0);
-      f.tool_offset_mm = tool_offset_z_ * o_.tool_offset_sign;  // H's length
-    }
+    f.tool_length_mm = spindle_tool_mm_;
+    if (!o_.tool_table.empty()) f.tool_offset_mm = tool_offset_z_ * o_.tool_offset_sign;  // H's length
     auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
     const Frame& last = tp_.frames.back();
     if (last.origin == f.origin && last.work_offset == f.work_offset && last.tool == f.tool &&
@@ -1661,6 +1662,7 @@ class Resolver {
   int length_offset_ = 0;
   int spindle_ = 5;  // M3 clockwise, M4 counterclockwise, M5 stopped
   double tool_offset_z_ = 0;  // [mm] the active G43 shifts Z by (ResolveOptions::tool_offset_sign)
+  double spindle_tool_mm_ = std::numeric_limits<double>::quiet_NaN();  // the table's length of tool_ (NaN: none)
   int tool_ = 0;
   int next_tool_ = 0;
   AxisVector pos_{};

@@ -93,20 +93,15 @@ TEST(CompensateUnits, ARetractUnderG91StaysAlongItsAxisAndTheNextMoveReturns) {
   // Under G91 a block's increment counts from where the block before ended: after a corrected
   // point the retract "G00 Z10" still moves along Z alone (its X Y A B increments stay 0), and
   // the move after it is rewritten to end where it was programmed.
-  const kin::Machine m = *kin::load_machine("ab-table").machine;
   const std::string text =
       "G21 G90 G94 G17\nG00 X0 Y0 Z-100 A10 B10\nG91\nG01 X10 Y2 F3000\nG01 X10 Y2.5\nG01 X10 Y1.5\nG00 Z10\nG00 X-30 Y-6\nM30\n";
   const test::Resolved original = test::run(text);
   ASSERT_TRUE(original.ok()) << original.messages();
-  CompensateOptions options;
-  options.iterations = 2;
-  options.objective = Objective::kNd;
-  options.never_worse = {1e9, 1e9, 1e9};
-  const auto c = compensate(original.parsed.program, original.tp(), m, options);
-  ASSERT_TRUE(c) << c.error();
-  ASSERT_GT(c->best, 0u);
-  const std::string out = corrected_text(original.parsed.program, *c);
-  const test::Resolved back = test::run(out);
+  // The ND objective moves the point met at rest before the retract (writings.hpp).
+  const Corrected c = corrected(text, true);
+  ASSERT_GT(c.c.best, 0u);
+  const std::string& out = c.text;
+  const test::Resolved& back = c.read_back;
   ASSERT_TRUE(back.ok()) << back.messages();
   const auto& moves = back.tp().moves;
   ASSERT_GE(moves.size(), 3u);
@@ -114,14 +109,14 @@ TEST(CompensateUnits, ARetractUnderG91StaysAlongItsAxisAndTheNextMoveReturns) {
   EXPECT_NE(feed.end[nc::kX], 30.0) << out;  // corrected
   for (const int a : {nc::kX, nc::kY, nc::kA, nc::kB}) EXPECT_EQ(retract.end[a], feed.end[a]) << out;
   for (int a = 0; a < nc::kAxisCount; ++a) EXPECT_NEAR(last.end[a], original.tp().moves.back().end[a], 1e-12) << out;
-  EXPECT_LT(apart(back.tp(), c->toolpath), 1e-12) << out;
+  EXPECT_LT(apart(back.tp(), c.c.toolpath), 1e-12) << out;
 }
 
 TEST(CompensateTools, AProgramUnderAToolLengthOffsetIsCorrectedInItsOwnCoordinates) {
   // The S-path for a 100 mm tool 1 from a tool table, under G43 H1: ab-table's Z (its table)
   // runs 100 mm below the program's Z, so the program's Z words are the shipped ones plus 100,
-  // and the machine moves exactly as for the shipped program (G43 H1 after the header's G49). Its correction is the same, and
-  // its corrected Z words are the shipped program's corrected ones plus 100.
+  // and the machine moves exactly as for the shipped program (G43 H1 after the header's G49).
+  // Its correction is the same, and its corrected Z words are the shipped program's corrected ones plus 100.
   const std::string shipped = written({});
   std::string offset = "T1 M6\n";
   {
