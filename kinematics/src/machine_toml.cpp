@@ -1,6 +1,7 @@
 // Machine files (TOML, read with toml++): chains, tool length, axis limits, servo tables.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <toml++/toml.h>
@@ -456,6 +457,8 @@ class Reader {
         if (const auto length = number(*tool, "length", prefix, "mm", Check::kNonNegative)) m.tools.push_back({tool_number, *length});
       }
     }
+    // toml++ keeps keys in name order (T10 before T2); the table reads by number.
+    std::ranges::sort(m.tools, {}, &MachineTool::number);
   }
 
   const std::string& file_;

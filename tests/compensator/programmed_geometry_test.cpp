@@ -66,7 +66,7 @@ TEST(ProgrammedGeometry, TheUnfilteredCommandOfEveryProgramLiesOnItsIdealPath) {
                            "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
                            "xyzac_switchkins_test_2.ngc"}) {
     const auto file = test::corpus_dir() / name;
-    if (std::filesystem::exists(file)) cases.push_back({file, std::string(name).find("xyzac") != std::string::npos ? "ac-table" : "ab-table"});
+    if (std::filesystem::exists(file)) cases.push_back({file, std::string(name).find("xyzac") != std::string::npos ? "xyzac-trt" : "ab-table"});
   }
   for (const Case& c : cases) {
     SCOPED_TRACE(c.file.string());

@@ -46,7 +46,7 @@ JointVector random_pose(const Machine& m, std::mt19937& rng, double margin = 0) 
   return q;
 }
 
-const std::vector<std::string> kMachines{"ab-table", "ac-table", "bc-table", "head-head", "head-table"};
+const std::vector<std::string> kMachines{"ab-table", "ac-table", "bc-table", "head-head", "head-table", "xyzac-trt"};
 
 TEST(Kinematics, AbTableAgreesWithThePapersClosedForm) {
   // The closed form (PAPER.md, z-row typo corrected) is only the oracle; the code uses the chain.
@@ -63,6 +63,31 @@ TEST(Kinematics, AbTableAgreesWithThePapersClosedForm) {
     const Eigen::Vector3d axis(-std::cos(a) * std::sin(b), std::sin(a), std::cos(a) * std::cos(b));
     const ToolPose p = forward(m, q);
     ASSERT_LT((p.tip - tip).norm(), 1e-9) << q.transpose();
+    ASSERT_LT((p.axis - axis).norm(), 1e-12) << q.transpose();
+  }
+}
+
+TEST(Kinematics, XyzacTrtAgreesWithLinuxcncsTrtKinematics) {
+  // LinuxCNC's xyzac-trt-kins forward map (trtfuncs, rot-points 0), written out here as the
+  // oracle: its pivot offsets dy, dz and the tool offset dt, which it adds to dz because its Z
+  // joint carries the tool length; the work position it returns still includes dt in z.
+  const Machine m = builtin("xyzac-trt");
+  const double dy = 20, dz0 = 10;
+  std::mt19937 rng(seed() + 3);
+  SCOPED_TRACE(fmt::format("seed {}", seed() + 3));
+  for (int n = 0; n < count(); ++n) {
+    const JointVector q = random_pose(m, rng);
+    const double dt = std::uniform_real_distribution<double>(0, 60)(rng);
+    const double dz = dz0 + dt;
+    const double x = q[kX], y = q[kY], z = q[kZ], a = q[kA], c = q[kC];
+    const Eigen::Vector3d pos(
+        std::cos(c) * x + std::sin(c) * std::cos(a) * (y - dy) + std::sin(c) * std::sin(a) * (z - dz) + std::sin(c) * dy,
+        -std::sin(c) * x + std::cos(c) * std::cos(a) * (y - dy) + std::cos(c) * std::sin(a) * (z - dz) + std::cos(c) * dy,
+        -std::sin(a) * (y - dy) + std::cos(a) * (z - dz) + dz);
+    const Eigen::Vector3d tip = pos - Eigen::Vector3d(0, 0, dt);
+    const Eigen::Vector3d axis(std::sin(c) * std::sin(a), std::cos(c) * std::sin(a), std::cos(a));
+    const ToolPose p = forward(m, q, dt);
+    ASSERT_LT((p.tip - tip).norm(), 1e-9) << q.transpose() << " tool " << dt;
     ASSERT_LT((p.axis - axis).norm(), 1e-12) << q.transpose();
   }
 }

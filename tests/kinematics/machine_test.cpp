@@ -39,7 +39,7 @@ TEST(Machine, ShippedFilesLoadAndMatchTheBuiltInCopies) {
     ASSERT_NE(it, builtins.end());
     EXPECT_EQ(it->second, slurp(e.path()));
   }
-  EXPECT_EQ(n, 5);
+  EXPECT_EQ(n, 6);
 }
 
 TEST(Machine, AbTableDefaults) {
@@ -150,7 +150,7 @@ TEST(Machine, UnknownNameListsTheShippedMachines) {
     shipped.push_back(e.path().stem().string());
   }
   std::sort(shipped.begin(), shipped.end());
-  ASSERT_EQ(shipped.size(), 5u);
+  ASSERT_EQ(shipped.size(), 6u);
   const MachineResult r = load_machine("nosuch");
   ASSERT_FALSE(r.machine);
   ASSERT_EQ(r.diagnostics.size(), 1u);
@@ -180,13 +180,15 @@ TEST(Machine, ToolsTableGivesEachToolItsLength) {
   for (const auto& [name, t] : builtin_machines()) {
     if (name == kDefaultMachine) text = t;
   }
-  const MachineResult r = parse_machine("m.toml", text + "\n[tools]\nT1 = { length = 150.0 }\nT12 = { length = 80 }\n");
+  const MachineResult r = parse_machine("m.toml", text + "\n[tools]\nT1 = { length = 150.0 }\nT12 = { length = 80 }\nT2 = { length = 0 }\n");
   ASSERT_TRUE(r.machine) << r.diagnostics[0].format();
-  ASSERT_EQ(r.machine->tools.size(), 2u);
+  ASSERT_EQ(r.machine->tools.size(), 3u);
   EXPECT_EQ(r.machine->tools[0].number, 1);
   EXPECT_EQ(r.machine->tools[0].length_mm, 150.0);
-  EXPECT_EQ(r.machine->tools[1].number, 12);
-  EXPECT_EQ(r.machine->tools[1].length_mm, 80.0);
+  EXPECT_EQ(r.machine->tools[1].number, 2);  // by number, not by name (T12 < T2)
+  EXPECT_EQ(r.machine->tools[1].length_mm, 0.0);
+  EXPECT_EQ(r.machine->tools[2].number, 12);
+  EXPECT_EQ(r.machine->tools[2].length_mm, 80.0);
   // Each misfit at its place.
   const int last = static_cast<int>(std::count(text.begin(), text.end(), '\n')) + 2;  // the [tools] line
   const struct {

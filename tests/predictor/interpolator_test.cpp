@@ -91,7 +91,7 @@ TEST(Interpolator, ShippedExamplesStayWithinEveryAxisLimit) {
 /// The shipped machine whose rotary axes are the ones a program uses.
 std::optional<std::string> machine_for(std::uint8_t axes_used) {
   const bool a = axes_used >> nc::kA & 1, b = axes_used >> nc::kB & 1, c = axes_used >> nc::kC & 1;
-  if (a && c) return "ac-table";
+  if (a && c) return "xyzac-trt";  // LinuxCNC's A/C demos are programs of its xyzac-trt sim
   if (b && c) return "bc-table";
   if (a || b) return "ab-table";
   return std::nullopt;

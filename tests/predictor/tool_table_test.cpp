@@ -114,7 +114,7 @@ TEST(ToolTable, G43ShiftsZTheWayThatKeepsALongerToolClear) {
   // Read off each shipped machine's chains by hand: Z on the spindle (+z away from the table),
   // or on the ab-table's table, which rises with Z.
   const std::pair<const char*, double> machines[] = {
-      {"ab-table", -1}, {"ac-table", 1}, {"bc-table", 1}, {"head-head", 1}, {"head-table", 1}};
+      {"ab-table", -1}, {"ac-table", 1}, {"bc-table", 1}, {"head-head", 1}, {"head-table", 1}, {"xyzac-trt", 1}};
   for (const auto& [name, sign] : machines) EXPECT_EQ(kin::load_machine(name).machine->z_away_sign, sign) << name;
 }
 
