@@ -576,21 +576,28 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
   };
   // The free nodes whose corrected junction allows less speed than the original passes them
   // with: there the correction would slow the feed (or stop it), and the changed timing changes
-  // the errors it corrects.
-  auto slowed_junctions = [&]() {
+  // the errors it corrects. `cuts`: the feed repairs of the corrected path, found by
+  // interpolating it in the first round of an iteration and kept for its later rounds (they
+  // move nodes a little, not the path's segments; the next prediction repairs the feed anew).
+  auto slowed_junctions = [&](std::optional<pred::FeedCuts>& cuts) {
     std::vector<std::size_t> slowed, moves;
     auto corrected = corrected_toolpath(moves);
     if (!corrected) return slowed;  // out of reach: the next prediction says where
     // The junction cap at each move's end, planned as the interpolator reads the path (NaN: a
     // move without a segment, or the last one's).
     pred::PathBuilder source(program, *corrected, m);
-    auto planner = pred::repaired_plan(source, m);
-    if (!planner) return slowed;
+    if (!cuts) {
+      auto found = pred::feed_cuts(source, m);
+      if (!found) return slowed;
+      cuts = std::move(*found);
+      source.rewind();
+    }
+    pred::FeedPlanner planner(source, m, *cuts);
     std::vector<double> cap(corrected->moves.size(), std::numeric_limits<double>::quiet_NaN());
     pred::PlannedSegment planned;
     std::size_t last = cap.size();
     for (;;) {
-      auto more = planner->next(planned);
+      auto more = planner.next(planned);
       if (!more) return slowed;
       if (!*more) break;
       last = planned.segment.move;
@@ -774,8 +781,9 @@ Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath
     // worse). There the node goes halfway to the line between its neighbours' corrections: its
     // bend halves, the neighbours' grow a little and are taken in the next round if need be.
     // (Averaging it with its neighbours instead did not converge next to a stop.)
+    std::optional<pred::FeedCuts> cuts;
     for (int round = 0; round < kJunctionRounds; ++round) {
-      const std::vector<std::size_t> slowed = slowed_junctions();
+      const std::vector<std::size_t> slowed = slowed_junctions(cuts);
       if (slowed.empty()) break;
       const std::vector<Node> before = nodes;
       for (const std::size_t k : slowed) {

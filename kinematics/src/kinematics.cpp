@@ -229,9 +229,37 @@ Reach reach(const Machine& m) {
 }
 
 JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip, double tool_length_mm) {
-  const Eigen::Matrix3d j = jacobian(m, q).topLeftCorner<3, 3>();  // zero columns: axes it lacks
-  const Eigen::Vector3d offset = tip - forward(m, q, tool_length_mm).tip;
-  q.head<3>() += j.completeOrthogonalDecomposition().solve(offset);
+  // The tip is affine in the linear axes with the rotary ones held, so one step of the tip's
+  // Jacobian by them is exact. The interpolator calls this at every sample under RTCP: the
+  // Jacobian's columns are carried through the chains beside the tip, as directions that a
+  // translation of their axis starts (a fifth of the cost of the chain's derivatives).
+  Eigen::Vector3d at(0, 0, -tool_length_mm);
+  Eigen::Matrix3d j = Eigen::Matrix3d::Zero();  // zero columns: axes it lacks
+  auto carry_all = [&](const ChainElement& e, double sign) {
+    if (e.kind == ChainElement::Kind::kTranslate) {
+      if (e.axis < 0) {
+        at += e.offset * sign;
+      } else {
+        at[e.direction] += q[e.axis] * (e.sign * sign);
+        if (e.axis <= kZ) j(e.direction, e.axis) += e.sign * sign;
+      }
+      return;
+    }
+    double sn, cs;
+    sin_cos((e.axis < 0 ? e.angle_rad : q[e.axis] * e.sign) * sign, sn, cs);
+    turn(at, e.direction, cs, sn);
+    for (int c = 0; c < 3; ++c) {
+      Eigen::Vector3d column = j.col(c);
+      turn(column, e.direction, cs, sn);
+      j.col(c) = column;
+    }
+  };
+  for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) carry_all(*it, 1.0);
+  for (const ChainElement& e : m.workpiece_chain) carry_all(e, -1.0);
+  Eigen::Matrix3d inverse;
+  bool invertible = false;
+  j.computeInverseWithCheck(inverse, invertible);
+  q.head<3>() += invertible ? Eigen::Vector3d(inverse * (tip - at)) : Eigen::Vector3d(j.completeOrthogonalDecomposition().solve(tip - at));
   return q;
 }
 

@@ -155,6 +155,20 @@ TEST_P(EveryMachine, JacobianAgreesWithCentralDifferences) {
   }
 }
 
+TEST_P(EveryMachine, WithTipReachesTheTipAndKeepsTheRotaryAxes) {
+  const Machine m = builtin(GetParam());
+  std::mt19937 rng(seed() + 4);
+  std::uniform_real_distribution<double> offset(-50, 50), length(0, 200);
+  for (int n = 0; n < count(); ++n) {
+    const JointVector q = random_pose(m, rng);
+    const double tool = length(rng);
+    const Eigen::Vector3d tip = forward(m, q, tool).tip + Eigen::Vector3d(offset(rng), offset(rng), offset(rng));
+    const JointVector r = with_tip(m, q, tip, tool);
+    ASSERT_LT((forward(m, r, tool).tip - tip).norm(), 1e-9) << q.transpose();
+    ASSERT_EQ(r.tail<3>(), q.tail<3>());
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shipped, EveryMachine, ::testing::ValuesIn(kMachines),
                          [](const auto& param_info) {
                            std::string s = param_info.param;
