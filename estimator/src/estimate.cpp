@@ -27,9 +27,10 @@ std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3
   // The nearest points, the costly part, in parallel; the branch, which goes from sample to
   // sample, after them.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    FootTracker foot(ideal);
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
       q[k] = rot.transpose() * (actual[k] - m.t);
-      nearest[k] = ideal.foot(q[k]);
+      nearest[k] = foot(q[k]);
     }
   });
   std::vector<Deviation> out(n);
@@ -47,9 +48,12 @@ namespace {
 struct Feet {
   Foot placed, classic;
 };
-Feet feet_of(const IdealPath& ideal, const Vec3& pa, const RigidTransform& m) {
-  return {ideal.foot(m.rotation().transpose() * (pa - m.t)), ideal.foot(pa)};
-}
+/// Of consecutive samples: each foot tracked from the sample before's.
+struct FeetTracker {
+  FootTracker placed, classic;
+  explicit FeetTracker(const IdealPath& ideal) : placed(ideal), classic(ideal) {}
+  Feet operator()(const Vec3& pa, const RigidTransform& m) { return {placed(m.rotation().transpose() * (pa - m.t)), classic(pa)}; }
+};
 
 /// The errors of sample k under transform m, zone xi (all but the classical estimators), from
 /// its feet. `branch` follows the samples' own branch of the path: where another branch is about
@@ -133,15 +137,17 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
     // from sample to sample, after them.
     std::vector<Feet> feet(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t k = r.begin(); k < r.end(); ++k) feet[k] = feet_of(ideal, s.actual[k], m);
+      FeetTracker feet_of(ideal);
+      for (std::size_t k = r.begin(); k < r.end(); ++k) feet[k] = feet_of(s.actual[k], m);
     });
     for (std::size_t k = 0; k < n; ++k) out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), feet[k], branch);
   } else {
+    FeetTracker feet_of(ideal);
     for (std::size_t k = 0; k < n; ++k) {
       if (options.progress && k % 256 == 0) options.progress(k, n);
       zone.add(s.actual[k]);
       const RigidTransform m = zone.transform();
-      out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), feet_of(ideal, s.actual[k], m), branch);
+      out.samples[k] = errors_under(ideal, s, k, m, zone.xi(), feet_of(s.actual[k], m), branch);
     }
   }
   out.xi = zone.xi();

@@ -214,6 +214,48 @@ Foot IdealPath::nearest(const Vec3& p, double bound) const {
   return query.best;
 }
 
+void IdealPath::chords_within(const Vec3& p, double reach, std::vector<Chord>& out) const {
+  struct Within {
+    const IdealPath& path;
+    const Vec3& p;
+    double reach;
+    std::vector<std::size_t> found;
+    bool intersectVolume(const Eigen::AlignedBox3d& box) const { return box.exteriorDistance(p) <= reach; }
+    bool intersectObject(int s) {
+      const Chord& c = path.chords_[static_cast<std::size_t>(s)];
+      if (path.on_span(c.piece, c.span, p).distance <= reach) found.push_back(static_cast<std::size_t>(s));
+      return false;  // all of them
+    }
+  } within{*this, p, reach, {}};
+  Eigen::BVIntersect(tree_, within);
+  std::sort(within.found.begin(), within.found.end());
+  out.clear();
+  for (const std::size_t s : within.found) out.push_back(chords_[s]);
+}
+
+Foot FootTracker::nearest_gathered(const Vec3& p) const {
+  Foot best;
+  best.distance = std::numeric_limits<double>::infinity();
+  for (const IdealPath::Chord& c : near_) {
+    const Foot f = path_.on_span(c.piece, c.span, p);
+    if (f.distance < best.distance) best = f;
+  }
+  return best;
+}
+
+Foot FootTracker::operator()(const Vec3& p) {
+  if (reach_ >= 0) {
+    const Foot f = nearest_gathered(p);
+    if (f.distance <= reach_ - (p - anchor_).norm()) return f;
+  }
+  const Foot f = path_.foot(p);
+  if (!std::isfinite(f.distance)) return f;  // a path without chords
+  anchor_ = p;
+  reach_ = f.distance + margin_;
+  path_.chords_within(p, reach_, near_);
+  return nearest_gathered(p);  // the same choice among equally near chords as later points get
+}
+
 Foot IdealPath::follow(const Vec3& p, const Foot& previous) const {
   Foot f = walk(previous.piece, previous.u, p);
   // At a piece's end the nearest point may lie on the piece that joins there (a corner: the

@@ -32,7 +32,7 @@ Eigen::Matrix3d drot(int axis, double a) {
 Eigen::Matrix3d RigidTransform::rotation() const { return rot_z(rz) * rot_y(ry) * rot_x(rx); }
 
 MinimumZone::MinimumZone(const IdealPath& path, const ZoneOptions& options)
-    : path_(path), options_(options), scale_(std::max(1.0, path.radius())) {}
+    : path_(path), options_(options), scale_(std::max(1.0, path.radius())), pushed_(path) {}
 
 RigidTransform MinimumZone::from(const double* x) const {
   // Rotation about the path's centre c0, then T: M c = R (c - c0) + c0 + T.
@@ -60,11 +60,14 @@ MinimumZone::Pose MinimumZone::pose(const double* x) const {
   return o;
 }
 
+Vec3 MinimumZone::in_path_frame(const Vec3& p, const Pose& o) const {
+  const Vec3 c0 = path_.center();
+  return o.r.transpose() * (p - c0 - o.t) + c0;
+}
+
 Vec3 MinimumZone::matched(Sample& s, const Pose& o) const {
   if (options_.matching == Matching::kPaper) return s.pair;
-  const Vec3 c0 = path_.center();
-  const Vec3 q = o.r.transpose() * (s.p - c0 - o.t) + c0;  // the sample in the ideal path's frame
-  s.foot = path_.foot_near(q, s.foot);
+  s.foot = path_.foot_near(in_path_frame(s.p, o), s.foot);
   return s.foot.point;
 }
 
@@ -111,9 +114,14 @@ double MinimumZone::distance(std::size_t j, const RigidTransform& m) const {
 double MinimumZone::push(const Vec3& actual) {
   Sample s;
   s.p = actual;
-  s.foot = samples_.empty() ? path_.foot(actual) : samples_.back().foot;
-  if (options_.matching == Matching::kPaper) s.pair = path_.foot(actual).point;
-  const double d = evaluate(s, pose(x_.data()));
+  const Pose o = pose(x_.data());
+  if (options_.matching == Matching::kPaper) {
+    s.foot = samples_.empty() ? path_.foot(actual) : samples_.back().foot;
+    s.pair = path_.foot(actual).point;
+  } else {
+    s.foot = pushed_(in_path_frame(actual, o));  // the samples come in order: tracked
+  }
+  const double d = (placed(o, ideal_point(s)) - s.p).norm();
   samples_.push_back(s);
   if (samples_.size() % kBlock == 0) add_block(pose(reference_x_.data()));
   return d;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -66,6 +67,44 @@ TEST(IdealPath, FootPointsOfOffsetPointsAreExact) {
     near.u = std::max(0.0, f.u - 0.3);
     EXPECT_NEAR(path.foot_near(p, near).distance, f.distance, 1e-12);
     EXPECT_NEAR(path.follow(p, near).distance, f.distance, 1e-12);
+  }
+}
+
+TEST(IdealPath, FootTrackerFindsTheNearestPointOfTheWholePath) {
+  // A raster of close passes (1 mm apart, 0.4 mm blocks, a break between passes) and a tool
+  // wandering along and across it, at times jumping: each foot the tracker gives is the
+  // nearest point of all the path's lines, by a search of every line written here.
+  std::vector<Vec3> p;
+  std::vector<std::size_t> breaks;
+  for (int pass = 0; pass < 6; ++pass) {
+    if (pass > 0) breaks.push_back(p.size());
+    for (int i = 0; i <= 50; ++i) p.emplace_back(pass % 2 ? 20 - 0.4 * i : 0.4 * i, pass * 1.0, 0.05 * std::sin(i));
+  }
+  const IdealPath path(p, {}, {}, breaks);
+  auto nearest_line = [&](const Vec3& q) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k + 1 < p.size(); ++k) {
+      if (std::binary_search(breaks.begin(), breaks.end(), k + 1)) continue;  // no line across a break
+      const Vec3 d = p[k + 1] - p[k];
+      const double t = std::clamp((q - p[k]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (p[k] + t * d - q).norm());
+    }
+    return best;
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> step(-0.02, 0.02), jump(0, 1);
+  for (const double margin : {0.01, 0.2, 3.0}) {
+    FootTracker tracker(path, margin);
+    Vec3 q(0, -0.3, 0.2);
+    for (int i = 0; i < 20000; ++i) {
+      q += Vec3(0.004 + step(rng), step(rng), step(rng));
+      if (q.x() > 20) q.x() -= 20;
+      if (jump(rng) < 0.001) q = Vec3(20 * jump(rng), 6 * jump(rng) - 0.5, jump(rng) - 0.5);
+      const Foot f = tracker(q);
+      ASSERT_NEAR(f.distance, nearest_line(q), 1e-12) << "margin " << margin << ", point " << i;
+      ASSERT_NEAR((f.point - q).norm(), f.distance, 1e-12);
+      ASSERT_EQ(f.distance, path.foot(q).distance);
+    }
   }
 }
 

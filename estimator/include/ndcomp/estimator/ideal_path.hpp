@@ -78,15 +78,18 @@ class IdealPath {
   [[nodiscard]] std::size_t spans(std::uint32_t piece) const { return pieces_[piece].q.size() - 1; }
   /// The nearest point of span `span` (between points span and span + 1) of a piece to p.
   [[nodiscard]] Foot on_span(std::uint32_t piece, std::size_t span, const Vec3& p) const;
+  /// A span of a piece.
+  struct Chord {
+    std::uint32_t piece, span;
+  };
+  /// The chords that come within `reach` of p, in path order.
+  void chords_within(const Vec3& p, double reach, std::vector<Chord>& out) const;
 
  private:
   struct Piece {
     std::vector<double> u;  ///< cumulative length at each point
     std::vector<Vec3> q;    ///< the points
     std::vector<Vec3> a;    ///< their tool axes
-  };
-  struct Chord {
-    std::uint32_t piece, span;
   };
   [[nodiscard]] std::size_t span_of(const Piece& c, double u) const;
   /// The nearest point found walking along a piece's chords from u.
@@ -102,6 +105,27 @@ class IdealPath {
   Eigen::KdBVH<double, 3, int> tree_;  ///< over the chords' boxes
   Vec3 center_ = Vec3::Zero();
   double radius_ = 0;
+};
+
+/// The nearest points of the whole path to a sequence of nearby points (a motion's samples,
+/// in order), as IdealPath::foot gives them, faster: the chords within reach of an anchor
+/// point are gathered once, and a later point's nearest among them is the path's nearest
+/// while it is nearer than reach - |p - anchor| (every other chord is farther). `margin`:
+/// how much farther than the anchor's foot the reach goes (valid for about half of it of
+/// travel; a larger one gathers more chords).
+class FootTracker {
+ public:
+  explicit FootTracker(const IdealPath& path, double margin_mm = 0.2) : path_(path), margin_(margin_mm) {}
+  Foot operator()(const Vec3& p);
+
+ private:
+  [[nodiscard]] Foot nearest_gathered(const Vec3& p) const;
+
+  const IdealPath& path_;
+  double margin_;
+  Vec3 anchor_ = Vec3::Zero();
+  double reach_ = -1;  ///< none gathered yet
+  std::vector<IdealPath::Chord> near_;
 };
 
 }  // namespace ndcomp::est

@@ -104,6 +104,8 @@ class MinimumZone {
     bool certified = false;
     NormMinimax model;     ///< the last linear model's solution (positions in the set)
   };
+  /// A sample's point in the ideal path's frame under o (o^-1 p).
+  [[nodiscard]] Vec3 in_path_frame(const Vec3& p, const Pose& o) const;
   /// The ideal point paired with s (its foot updated: the nearest point of the whole path).
   Vec3 matched(Sample& s, const Pose& o) const;
   double evaluate(Sample& s, const Pose& o) const;
@@ -152,6 +154,7 @@ class MinimumZone {
   ZoneOptions options_;
   double scale_;  ///< rotations enter the solver times this [mm]: comparable to translations
   std::vector<Sample> samples_;
+  FootTracker pushed_;  ///< the feet of the samples as they are pushed
   std::vector<std::size_t> support_;
   std::vector<double> support_weights_;  ///< their multipliers in the last solution
   std::array<double, 6> x_{};  ///< current M: rotations (times scale_) about the path's centre, T
