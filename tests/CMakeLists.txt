@@ -41,3 +41,8 @@ add_subdirectory(programs)
 add_test(NAME Install.EmbedExampleBuildsAgainstTheInstalledPackage
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/embed_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CXX_COMPILER} ${CMAKE_BUILD_TYPE})
+
+# Many programs: the README's GNU parallel example over three programs and two machines.
+add_test(NAME Batch.GnuParallelOverThreeProgramsAndTwoMachines
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/batch/parallel_test.sh $<TARGET_FILE:ndcomp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Batch.GnuParallelOverThreeProgramsAndTwoMachines PROPERTIES LABELS acceptance)
