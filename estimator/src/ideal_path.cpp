@@ -259,16 +259,20 @@ Foot FootTracker::operator()(const Vec3& p) {
 Foot IdealPath::follow(const Vec3& p, const Foot& previous) const {
   Foot f = walk(previous.piece, previous.u, p);
   // At a piece's end the nearest point may lie on the piece that joins there (a corner: the
-  // foot is then the vertex itself, or on the next piece).
-  const double end = length(previous.piece);
-  if (f.u <= 0 && previous.piece > 0) {
-    const Foot g = walk(previous.piece - 1, length(previous.piece - 1), p);
-    if (g.distance < f.distance) f = g;
-  } else if (f.u >= end && previous.piece + 1 < pieces_.size()) {
-    const Foot g = walk(previous.piece + 1, 0, p);
-    if (g.distance < f.distance) f = g;
+  // foot is then the vertex itself, or on the next piece), and on past it: where the path
+  // turns in short blocks, each a piece of its own, one sample's step passes several.
+  for (;;) {
+    Foot g;
+    if (f.u <= 0 && f.piece > 0) {
+      g = walk(f.piece - 1, length(f.piece - 1), p);
+    } else if (f.u >= length(f.piece) && f.piece + 1 < pieces_.size()) {
+      g = walk(f.piece + 1, 0, p);
+    } else {
+      return f;
+    }
+    if (!(g.distance < f.distance)) return f;
+    f = g;
   }
-  return f;
 }
 
 Foot IdealPath::foot_near(const Vec3& p, const Foot& previous) const {

@@ -108,6 +108,23 @@ TEST(IdealPath, FootTrackerFindsTheNearestPointOfTheWholePath) {
   }
 }
 
+TEST(IdealPath, FollowingWalksOnPastSeveralShortPieces) {
+  // An octagon of 1 mm sides: every corner (45 deg) starts a piece. A tool that has gone three
+  // sides on since the foot before (short blocks at a lobe's tip, one sample's step) is
+  // followed to its own side, not left at the end of the next piece.
+  std::vector<Vec3> p;
+  for (int k = 0; k <= 8; ++k) p.emplace_back(std::cos(k * kPi / 4), std::sin(k * kPi / 4), 0);
+  const IdealPath path(p, {});
+  ASSERT_EQ(path.pieces(), 8u);
+  const Vec3 side3 = 0.5 * (p[3] + p[4]);
+  const Vec3 q = side3 * 1.05;  // just outside the middle of the fourth side
+  const Foot start = path.vertex(1);
+  const Foot followed = path.follow(q, start);
+  EXPECT_EQ(followed.piece, 3u);
+  EXPECT_NEAR(followed.distance, path.foot(q).distance, 1e-12);
+  EXPECT_NEAR((followed.point - side3).norm(), 0, 1e-12);
+}
+
 TEST(IdealPath, CornersSplitThePathAndFeetCanFallOnThem) {
   // An L: 10 mm along x, then 10 mm along y; points every 0.5 mm.
   std::vector<Vec3> p;
