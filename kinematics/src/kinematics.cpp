@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -42,12 +43,12 @@ void turn(Vec3<T>& v, int direction, const T& c, const T& s) {
   v[b] = va * s + vb * c;
 }
 
-/// The tool tip point and tool axis carried through one chain element, as a point and a
-/// direction given in the element's output frame are expressed in its input frame (forward),
-/// or the other way (inverse).
-template <typename T>
+/// The tool tip point and directions (the tool axis) carried through one chain element, as a
+/// point and directions given in the element's output frame are expressed in its input frame
+/// (forward), or the other way (inverse).
+template <typename T, typename... Directions>
 void carry(const ChainElement& e, const Eigen::Matrix<T, kAxisCount, 1>& q, bool inverse,
-           Vec3<T>& point, Vec3<T>& direction) {
+           Vec3<T>& point, Directions&... directions) {
   const T sign(inverse ? -1.0 : 1.0);
   if (e.kind == ChainElement::Kind::kTranslate) {
     if (e.axis < 0) point += e.offset.cast<T>() * sign;
@@ -58,7 +59,7 @@ void carry(const ChainElement& e, const Eigen::Matrix<T, kAxisCount, 1>& q, bool
   T s, c;
   sin_cos(angle, s, c);
   turn(point, e.direction, c, s);
-  turn(direction, e.direction, c, s);
+  (turn(directions, e.direction, c, s), ...);
 }
 
 /// P_w = T_bw^-1 T_bT (0, 0, -L), axis = R_bw^T R_bT e_z: the tool-frame point and axis go
@@ -234,28 +235,18 @@ JointVector with_tip(const Machine& m, JointVector q, const Eigen::Vector3d& tip
   // Jacobian's columns are carried through the chains beside the tip, as directions that a
   // translation of their axis starts (a fifth of the cost of the chain's derivatives).
   Eigen::Vector3d at(0, 0, -tool_length_mm);
-  Eigen::Matrix3d j = Eigen::Matrix3d::Zero();  // zero columns: axes it lacks
-  auto carry_all = [&](const ChainElement& e, double sign) {
-    if (e.kind == ChainElement::Kind::kTranslate) {
-      if (e.axis < 0) {
-        at += e.offset * sign;
-      } else {
-        at[e.direction] += q[e.axis] * (e.sign * sign);
-        if (e.axis <= kZ) j(e.direction, e.axis) += e.sign * sign;
-      }
-      return;
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, 3> column{zero, zero, zero};  // by X, Y, Z; zero: an axis it lacks
+  auto carry_all = [&](const ChainElement& e, bool inverse) {
+    if (e.kind == ChainElement::Kind::kTranslate && e.axis >= kX && e.axis <= kZ) {
+      column[e.axis][e.direction] += e.sign * (inverse ? -1.0 : 1.0);  // the axis' own step
     }
-    double sn, cs;
-    sin_cos((e.axis < 0 ? e.angle_rad : q[e.axis] * e.sign) * sign, sn, cs);
-    turn(at, e.direction, cs, sn);
-    for (int c = 0; c < 3; ++c) {
-      Eigen::Vector3d column = j.col(c);
-      turn(column, e.direction, cs, sn);
-      j.col(c) = column;
-    }
+    carry(e, q, inverse, at, column[0], column[1], column[2]);
   };
-  for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) carry_all(*it, 1.0);
-  for (const ChainElement& e : m.workpiece_chain) carry_all(e, -1.0);
+  for (auto it = m.tool_chain.rbegin(); it != m.tool_chain.rend(); ++it) carry_all(*it, false);
+  for (const ChainElement& e : m.workpiece_chain) carry_all(e, true);
+  Eigen::Matrix3d j;
+  j << column[0], column[1], column[2];
   Eigen::Matrix3d inverse;
   bool invertible = false;
   j.computeInverseWithCheck(inverse, invertible);
