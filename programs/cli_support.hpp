@@ -49,6 +49,23 @@ struct ReadOptions {
   [[nodiscard]] Expected<nc::ResolveOptions> resolve_options() const;
 };
 
+/// A CLI check of one field of a library options struct by the struct's own `invalid()`, so
+/// that its bounds are written once: the value (times `to_field`, a unit conversion) set on
+/// default options; the struct's sentence is the error.
+template <class Options, class T>
+CLI::Validator checked_by(T Options::*field, double to_field = 1) {
+  return CLI::Validator(
+      [field, to_field](std::string& text) -> std::string {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(text, value)) return "not a number: " + text;
+        Options o;
+        o.*field = static_cast<T>(value * to_field);
+        const std::optional<std::string> why = o.invalid();
+        return why ? *why : std::string();
+      },
+      "");
+}
+
 /// The design curve of `--ideal FILE`, or nullopt after printing why.
 std::optional<est::DesignCurve> load_design_curve(const std::string& file);
 

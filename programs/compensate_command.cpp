@@ -40,31 +40,31 @@ Runner add_compensate_command(CLI::App& app) {
   cmd->add_option("program", o->program, "NC program ('-' for standard input)")->required();
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name")->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Corrected program ('-' for standard output)")->required();
-  cmd->add_option("--iterations", o->settings.iterations, "Predictions after the first, at most")
+  cmd->add_option("--iterations", o->settings.max_iterations, "Predictions after the first, at most")
       ->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--tolerance", o->settings.tolerance_mm, "Stop once the objective's MAX is below this [mm]")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(checked_by(&comp::CompensateOptions::tolerance_mm))->capture_default_str();
   cmd->add_option("--objective", o->objective, "part: the part where it belongs and its form alike (the "
                                                "larger of the classical and the ND error, each against the "
                                                "original's); nd: the form alone, the part left where the best "
                                                "fit puts it; classic: the classical contouring error alone")
       ->check(CLI::IsMember({"part", "nd", "classic"}))->capture_default_str();
-  cmd->add_option("--gain", o->settings.gain, "Share of the measured error moved per iteration")
-      ->check(CLI::Range(0.05, 1.5))->capture_default_str();
+  cmd->add_option("--gain", o->settings.gain, "Share of the measured error moved per iteration, in (0, 1.5]")
+      ->check(checked_by(&comp::CompensateOptions::gain))->capture_default_str();
   cmd->add_option("--cap", o->settings.cap_mm, "Largest total correction of one point's tool tip [mm]")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(checked_by(&comp::CompensateOptions::cap_mm))->capture_default_str();
   cmd->add_option("--cap-angle", o->cap_deg, "Largest total turn of one point's tool axis [deg]")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(checked_by(&comp::CompensateOptions::cap_rad, units::kRadPerDeg))->capture_default_str();
   cmd->add_flag("--tip-only", o->tip_only, "Correct the tool tip alone: the rotary axes as programmed, the "
                                            "orientation error left as it is");
   cmd->add_option("--insert-tolerance", o->settings.insert_tolerance_mm,
                   "Insert a point inside a move where the error between its points bends away from a straight "
                   "line by more than this [mm]; 0: never")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(checked_by(&comp::CompensateOptions::insert_tolerance_mm))->capture_default_str();
   cmd->add_option("--smoothing", o->settings.smoothing_mm,
                   "Half-width of the triangular average of each step along the path [mm]: longer is gentler "
                   "on the drives and on a machine unlike its model, shorter follows finer features")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(checked_by(&comp::CompensateOptions::smoothing_mm))->capture_default_str();
   cmd->add_flag("--invert-tracking", o->settings.invert_tracking,
                 "Move each point by the whole tracking error (lag along the path included) instead of the "
                 "contour error: for comparison");
@@ -79,6 +79,11 @@ Runner add_compensate_command(CLI::App& app) {
   o->read.add_to(*cmd);
   return [o]() {
     if (!distinct_outputs("compensate", {{"-o", o->output}, {"--summary", o->summary}})) return kExitUsage;
+    o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
+    if (const auto why = o->settings.invalid()) {  // the library's own bounds, before any work
+      report(fmt::format("ndcomp compensate: error: {}", *why));
+      return kExitUsage;
+    }
     auto out = open_outputs(o->output, o->summary, {o->program, o->machine, o->ideal});
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
@@ -89,7 +94,6 @@ Runner add_compensate_command(CLI::App& app) {
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic
                             : o->objective == "nd"    ? comp::Objective::kNd
                                                       : comp::Objective::kPart;
-    o->settings.cap_rad = units::deg_to_rad(o->cap_deg);
     o->settings.correct_orientation = !o->tip_only;
     std::optional<est::IdealPath> design;
     if (!o->ideal.empty()) {
@@ -102,7 +106,7 @@ Runner add_compensate_command(CLI::App& app) {
     const auto c = [&] {
       Progress progress("compensate", o->quiet);  // erased before anything else is printed
       // The bar counts predictions as if all were made; the run may end sooner.
-      const auto most = static_cast<std::size_t>(o->settings.iterations) + 1;
+      const auto most = static_cast<std::size_t>(o->settings.max_iterations) + 1;
       progress.update(0, most, "predictions");
       o->settings.progress = [&](std::size_t k, std::size_t) { progress.update(k + 1, most, "predictions"); };
       return comp::compensate(loaded->program, loaded->toolpath, *machine, o->settings);
@@ -136,6 +140,7 @@ Runner add_compensate_command(CLI::App& app) {
     j["inserted"] = c->iterations[c->best].inserted;
     j["best"] = c->best;
     j["unchanged"] = c->unchanged.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(c->unchanged);
+    j["stopped"] = comp::to_string(c->stopped);
     j["iterations"] = nlohmann::ordered_json::array();
     std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
                                     o->program, c->points, c->iterations[c->best].inserted, machine->name, o->objective);

@@ -178,7 +178,7 @@ TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
   options.objective = Objective::kClassic;
-  options.iterations = 2;
+  options.max_iterations = 2;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   ASSERT_GT(c->iterations[c->best].inserted, 0u);
@@ -257,7 +257,7 @@ TEST(Compensate, InsertedBlocksOnlyMove) {
   const test::Resolved original = test::run(text);
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.iterations = 3;
+  options.max_iterations = 3;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   ASSERT_GT(c->iterations[c->best].inserted, 0u);
@@ -309,7 +309,7 @@ TEST(Compensate, CappedCorrectionsChangeOnlyCoordinatesAndWithinTheCap) {
     options.cap_mm = 0.05;  // below the 0.2 mm the S-path needs
     options.cap_rad = 0.1 * M_PI / 180;
     options.correct_orientation = !tip_only;
-    options.iterations = 2;
+    options.max_iterations = 2;
     options.insert_tolerance_mm = 0;  // block for block, to compare them
     // Capped this far the correction cuts the classical error but not the ND error (0.1992 ->
     // 0.2011 mm), which the default would not write: the caps are what is tested here.
@@ -408,7 +408,7 @@ TEST(Compensate, BlocksRunTwiceOrStartingAnArcKeepTheirWords) {
   const auto [text, original] = example("five_axis_demo");
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.iterations = 3;
+  options.max_iterations = 3;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   const std::string corrected = corrected_text(original.parsed.program, *c);
@@ -437,7 +437,7 @@ TEST(Compensate, ARetractLeavesTheCorrectedPointAlongItsOwnAxis) {
   const test::Resolved original = test::run(text);
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.iterations = 2;
+  options.max_iterations = 2;
   // The point before a rapid is met at rest, and corrected only by the ND objective's placement
   // (which here is worse in classical RMS: let it be written all the same).
   options.objective = Objective::kNd;
@@ -470,7 +470,7 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   ASSERT_TRUE(original.ok()) << original.messages();
   const kin::Machine m = *kin::load_machine("ac-table").machine;
   CompensateOptions options;
-  options.iterations = 4;
+  options.max_iterations = 4;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   const std::string corrected = corrected_text(original.parsed.program, *c);

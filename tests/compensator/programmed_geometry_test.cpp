@@ -126,7 +126,7 @@ TEST(ProgrammedGeometry, AProgramThatCannotBeImprovedIsWrittenBackUnchanged) {
   const test::Resolved original = test::run(test::slurp(file));
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.iterations = 3;
+  options.max_iterations = 3;
   options.never_worse = {0, 0, 0};
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
@@ -185,7 +185,7 @@ TEST(ProgrammedGeometry, InsertedBlocksAreNoShorterThanTheBlockTime) {
   const test::Resolved original = test::run(test::slurp(file));
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.iterations = 3;
+  options.max_iterations = 3;
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();
   ASSERT_GT(c->iterations[c->best].inserted, 0u);

@@ -98,7 +98,7 @@ inline Corrected corrected(const std::string& text, bool nd_whatever = false, co
   EXPECT_TRUE(original.ok()) << original.messages();
   const kin::Machine m = *kin::load_machine("ab-table").machine;
   CompensateOptions o;
-  o.iterations = 3;
+  o.max_iterations = 3;
   if (nd_whatever) {
     o.objective = Objective::kNd;
     o.never_worse = {1e9, 1e9, 1e9};

@@ -233,6 +233,23 @@ TEST_F(Cli, TwoOutputsOnOneFileAreAUsageError) {
   EXPECT_EQ(test::slurp(path("m.toml")), test::slurp(fs::path(NDCOMP_SOURCE_DIR) / "machines/ab-table.toml"));
 }
 
+TEST_F(Cli, CompensateSettingsOutOfTheLibrarysBoundsAreUsageErrors) {
+  // Checked by CompensateOptions::invalid(), the bounds the library itself holds to.
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"--gain 2", "--gain: gain 2 should be in (0, 1.5]"},
+      {"--gain 0", "--gain: gain 0 should be in (0, 1.5]"},
+      {"--cap -1", "--cap: cap_mm -1 should be > 0"},
+      {"--tolerance -0.1", "--tolerance: tolerance_mm -0.1 should be >= 0"},
+      {"--smoothing x", "--smoothing: not a number: x"},
+      {"--insert-tolerance -1", "--insert-tolerance: insert_tolerance_mm -1 should be >= 0"}};
+  for (const auto& [option, message] : cases) {
+    const RunResult r = ndcomp(fmt::format("compensate {} -q -o '{}' {}", kExample, path("x.nc"), option));
+    EXPECT_EQ(r.code, 2) << option;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(path("x.nc")));
+}
+
 TEST_F(Cli, OutputThroughALinkReplacesTheFileItNamesNeverTheLink) {
   write("real.nc", "old\n");
   fs::create_symlink("real.nc", path("link.nc"));
@@ -1050,7 +1067,8 @@ TEST_F(Cli, CompensateWritesTheCorrectedProgramAndItsFigures) {
     return out;
   };
   const auto ordered = nlohmann::ordered_json::parse(test::slurp(path("c.json")));
-  EXPECT_EQ(keys(ordered), "program machine objective points inserted best unchanged iterations ");
+  EXPECT_EQ(keys(ordered), "program machine objective points inserted best unchanged stopped iterations ");
+  EXPECT_EQ(ordered["stopped"], "iterations");  // 3 made, 1e-4 mm not reached
   EXPECT_EQ(keys(ordered["iterations"][0]), "nd_max_mm nd_rms_mm classic_max_mm classic_rms_mm orient_max_deg orient_rms_deg "
                                       "form_error_mm placement_mm placement_deg worse largest_correction_mm "
                                       "largest_turn_deg capped at_limit inserted not_predicted ");

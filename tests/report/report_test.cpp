@@ -30,7 +30,7 @@ struct Shipped {
     original = test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples/s-path.nc"), {},
                          "s-<path>&.nc");
     comp::CompensateOptions o;
-    o.iterations = 1;
+    o.max_iterations = 1;
     compensation = *comp::compensate(original.parsed.program, original.tp(), machine, o);
     compensated = test::run(comp::corrected_text(original.parsed.program, compensation), {}, "c.nc");
     ideal = std::make_unique<est::IdealPath>(*comp::ideal_path(original.parsed.program, original.tp(), machine));
@@ -228,7 +228,7 @@ TEST(Report, DiffPairsEveryCorrectedBlockWithItsOriginal) {
         test::run(test::slurp(std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / (std::string(name) + ".nc")));
     ASSERT_TRUE(original.ok()) << original.messages();
     comp::CompensateOptions o;
-    o.iterations = 3;
+    o.max_iterations = 3;
     const auto c = comp::compensate(original.parsed.program, original.tp(), m, o);
     ASSERT_TRUE(c) << c.error();
     const test::Resolved corrected = test::run(comp::corrected_text(original.parsed.program, *c));

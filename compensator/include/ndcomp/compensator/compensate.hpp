@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,15 +45,30 @@ struct CompensateOptions {
   /// The design curve (`--ideal`): every prediction is measured against it in place of the
   /// program's own geometry (the caller keeps it); nullptr: the program's own.
   const est::IdealPath* ideal = nullptr;
-  int iterations = 8;
-  double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this
-  double gain = 1.0;           ///< share of the measured error moved per iteration (halved after a much worse one)
+  int max_iterations = 8;      ///< predictions after the first, at most
+  double tolerance_mm = 1e-4;  ///< stop once the objective's MAX is below this: 10x finer than 4 written decimals
+  double gain = 1.0;           ///< share of the measured error moved per iteration, in (0, 1.5]
+  /// A prediction whose objective is up to this times the best one's is still stepped from
+  /// (not reverted): the minimax ND MAX does not fall at every step (S-path on the end-to-end
+  /// seed-3 machine: 94.8 % cut with 1.0 and 1.1, 97.0 % with 1.25; butterfly 96.7 / 96.6 /
+  /// 97.6 %). A worse one reverts to the best corrections and halves the gain.
+  double accept_worse_ratio = 1.25;
+  /// Once the gain has been halved below this share of `gain`, no further step can improve:
+  /// the compensation stops (Termination::kNoImprovement).
+  double min_gain_share = 0.125;
   double cap_mm = 2.0;         ///< largest total correction of one point's tool tip
   double cap_rad = 0.034906585039886591;  ///< and of its tool axis (2 deg), as the turn's size
+  /// A correction that would take an axis beyond its limit is halved until it does not, at most
+  /// this many times (then the point stays as programmed).
+  int limit_halvings = 20;
   /// Turn the tool axis too (the rotary axes through inverse kinematics), or correct the tool tip
   /// alone (the rotary axes as programmed).
   bool correct_orientation = true;
   double turn_gain = 0.5;      ///< the tool axis' step as a share of the tool tip's
+  /// Damping of the rotary axes' least squares for a turn of the tool axis: near a singular
+  /// pose (the tool along a rotary axis) a turn is made at most 1 / (2 turn_damping) times
+  /// over (10x), instead of swinging that axis round.
+  double turn_damping = 0.05;
   /// Move each point by the whole tracking error found there (to the original command at that
   /// time, the lag along the path included) instead of the contour error: for comparison.
   bool invert_tracking = false;
@@ -62,8 +78,16 @@ struct CompensateOptions {
   /// than the move runs in the machine's `interpolator.block_time` at its fastest.
   double insert_tolerance_mm = 0.001;
   double insert_spacing_mm = 0.02;
+  /// A corrected junction must allow this share of the speed the original program passes it
+  /// with; where it does not, the point is drawn halfway to its neighbours' line, for at most
+  /// `max_junction_rounds` rounds per iteration (JunctionGuard).
+  double junction_speed_share = 0.98;
+  int max_junction_rounds = 8;
   /// Called after each prediction with its index and the most there will be.
   std::function<void(std::size_t iteration, std::size_t most)> progress;
+
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// Figures of one prediction (iteration 0: the original program).
@@ -88,6 +112,15 @@ struct Iteration {
   std::string not_predicted;
 };
 
+/// Why the compensation stopped.
+enum class Termination {
+  kToleranceReached,  ///< the best prediction's objective MAX is below CompensateOptions::tolerance_mm
+  kMaxIterations,     ///< CompensateOptions::max_iterations predictions after the first were made
+  kNoImprovement,     ///< the gain was halved below its least share: no step improved on the best
+};
+/// "tolerance", "iterations", "no improvement": the summary's `stopped`.
+const char* to_string(Termination t);
+
 struct Compensation {
   nc::Toolpath toolpath;             ///< the corrected moves
   emit::ProgramEdit edit;            ///< the corrected words
@@ -96,6 +129,7 @@ struct Compensation {
   /// Why the original is written back, where it is (best 0 after corrections were tried).
   std::string unchanged;
   std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
+  Termination stopped = Termination::kMaxIterations;
 };
 
 /// The ideal path every prediction of a program is measured against: its programmed tool tips
@@ -121,6 +155,7 @@ Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples sample
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach. The
 /// corrected words are written in each block's own units and distance mode (G20/G21, G90/G91).
+/// Throws std::invalid_argument where options.invalid() (a contract violation).
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options = {});
 
