@@ -258,6 +258,14 @@ Foot FootTracker::operator()(const Vec3& p) {
 
 Foot IdealPath::follow(const Vec3& p, const Foot& previous) const {
   Foot f = walk(previous.piece, previous.u, p);
+  // From a corner the foot may go on along the next piece though the walk on its own piece
+  // turns back (a point past a right-angled corner, off the path towards the piece before,
+  // lies nearer that piece's line short of its end than the piece's end).
+  if (previous.u >= length(previous.piece) && previous.piece + 1 < pieces_.size()) {
+    if (const Foot g = walk(previous.piece + 1, 0, p); g.distance < f.distance) f = g;
+  } else if (previous.u <= 0 && previous.piece > 0) {
+    if (const Foot g = walk(previous.piece - 1, length(previous.piece - 1), p); g.distance < f.distance) f = g;
+  }
   // At a piece's end the nearest point may lie on the piece that joins there (a corner: the
   // foot is then the vertex itself, or on the next piece), and on past it: where the path
   // turns in short blocks, each a piece of its own, one sample's step passes several.

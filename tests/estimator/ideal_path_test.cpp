@@ -125,6 +125,32 @@ TEST(IdealPath, FollowingWalksOnPastSeveralShortPieces) {
   EXPECT_NEAR((followed.point - side3).norm(), 0, 1e-12);
 }
 
+TEST(IdealPath, FollowingTurnsACornerTowardsThePieceBefore) {
+  // A plunge down z to (0, 0, 0), then the contour along x (a right angle: two pieces). A point
+  // 0.4 mm along the contour and 0.05 mm above it (towards the plunge) lies 0.4 mm from the
+  // plunge's line short of its end but 0.05 mm from the contour: followed from the corner, its
+  // foot is on the contour (it stayed on the plunge, sliding back up it sample after sample).
+  std::vector<Vec3> p;
+  for (int i = 0; i <= 20; ++i) p.emplace_back(0, 0, 20 - i);
+  for (int i = 1; i <= 20; ++i) p.emplace_back(0.5 * i, 0, 0);
+  const IdealPath path(p, {});
+  ASSERT_EQ(path.pieces(), 2u);
+  Foot end_of_plunge, start_of_contour;  // the corner as either piece's
+  end_of_plunge.piece = 0;
+  end_of_plunge.u = path.length(0);
+  start_of_contour.piece = 1;
+  start_of_contour.u = 0;
+  const Foot followed = path.follow(Vec3(0.4, 0, 0.05), end_of_plunge);
+  EXPECT_EQ(followed.piece, 1u);
+  EXPECT_NEAR(followed.distance, 0.05, 1e-12);
+  EXPECT_NEAR((followed.point - Vec3(0.4, 0, 0)).norm(), 0, 1e-12);
+  // And back, walking the path backwards: from the contour's start onto the plunge.
+  const Foot back = path.follow(Vec3(0.05, 0, 0.4), start_of_contour);
+  EXPECT_EQ(back.piece, 0u);
+  EXPECT_NEAR(back.distance, 0.05, 1e-12);
+  EXPECT_NEAR((back.point - Vec3(0, 0, 0.4)).norm(), 0, 1e-12);
+}
+
 TEST(IdealPath, CornersSplitThePathAndFeetCanFallOnThem) {
   // An L: 10 mm along x, then 10 mm along y; points every 0.5 mm.
   std::vector<Vec3> p;
