@@ -51,6 +51,7 @@ const Key kKeys[] = {
   {"stiffness", &DriveParameters::stiffness, "N m/rad", "N m/rad", Range::kNonNegative, false, Axes::kBoth, false, {1, 1e8, 500, true}, 0.001, 1e+12},
   {"damping", &DriveParameters::damping, "N m s/rad", "N m s/rad", Range::kNonNegative, false, Axes::kBoth, false, {0, 1e4, 0.05, true}, 1e-09, 1e+08},
   {"position_feedback", &DriveParameters::position_feedback, "0 motor, 1 load", "0 motor, 1 load", Range::kSwitch, false, Axes::kBoth, false, {0, 0, 0, false}, 0, 1},
+  {"delay", &DriveParameters::delay, "s", "s", Range::kNonNegative, false, Axes::kBoth, false, {0, 0, 0, false}, 1e-06, 1},
 };
 // clang-format on
 
@@ -260,9 +261,15 @@ AxisServo::AxisServo(const DriveParameters& p, const kin::InterpolatorSettings& 
     : drive_(p, s.servo_period_s, position, rotary),
       substeps_(std::max(1, static_cast<int>(std::lround(s.period_s / s.servo_period_s)))),
       period_(s.period_s),
-      previous_(position) {}
+      previous_(position),
+      delayed_(static_cast<std::size_t>(std::lround(p.delay / s.period_s)), position) {}
 
 double AxisServo::follow(double command) {
+  if (!delayed_.empty()) {
+    delayed_.push_back(command);
+    command = delayed_.front();
+    delayed_.pop_front();
+  }
   const double velocity = (command - previous_) / period_;
   const double acceleration = (velocity - previous_velocity_) / period_;
   const double increment = (command - previous_) / substeps_;

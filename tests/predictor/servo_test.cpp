@@ -36,6 +36,24 @@ double ramp_error(const DriveParameters& p, double v, double seconds, double dt)
   return v * n * dt - d.load_position();
 }
 
+TEST(Servo, ADelayShiftsTheResponseByWholeInterpolationPeriods) {
+  // A drive with a delay of 8 periods follows a command exactly as the drive without it follows
+  // that command 8 periods later; 8.4 ms rounds to 8 periods of 1 ms.
+  kin::InterpolatorSettings s;  // 1 ms interpolation, 0.125 ms servo period
+  DriveParameters p = ideal_linear(), late = p;
+  late.delay = 0.0084;
+  AxisServo prompt(p, s, 0.0, false), delayed(late, s, 0.0, false);
+  std::vector<double> a, b;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * s.period_s;
+    const double command = 5 * (1 - std::cos(2 * kPi * 3 * t));  // mm
+    a.push_back(prompt.follow(command));
+    b.push_back(delayed.follow(command));
+  }
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[static_cast<std::size_t>(i)], 0.0);
+  for (std::size_t i = 8; i < a.size(); ++i) EXPECT_NEAR(b[i], a[i - 8], 1e-12) << i;
+}
+
 TEST(Servo, PositionLoopFollowsARampWithLagVOverKp) {
   const DriveParameters p = ideal_linear();
   const double v = 100;  // mm/s

@@ -6,6 +6,7 @@
 /// Coulomb/Stribeck friction with sticking, backlash. The drive works in motor units (rad,
 /// rad/s, N m, kg m^2); commands and positions are in axis units (mm or rad).
 
+#include <deque>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -37,6 +38,9 @@ struct DriveParameters {
   double stiffness = 0;                 ///< motor-load torsional stiffness [N m/rad]; 0: rigid
   double damping = 0;                   ///< of that spring [N m s/rad]
   double position_feedback = 1;         ///< 1: measured at the load (scale), 0: at the motor
+  /// A pure delay between the interpolator's command and the drive [s], in whole
+  /// interpolation periods (a controller's servo bus or set-point filter); 0: none.
+  double delay = 0;
 
   /// Axis units per motor radian [mm/rad | rad/rad].
   [[nodiscard]] double transmission(bool rotary) const;
@@ -113,6 +117,7 @@ class AxisServo {
   int substeps_;
   double period_;
   double previous_ = 0, previous_velocity_ = 0;
+  std::deque<double> delayed_;  ///< commands on their way to the drive (DriveParameters::delay)
 };
 
 }  // namespace ndcomp::pred
