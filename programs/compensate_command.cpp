@@ -12,11 +12,40 @@
 #include "ndcomp/core/progress.hpp"
 #include "commands.hpp"
 #include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/compensator/measured.hpp"
+#include "ndcomp/kinematics/trace.hpp"
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/parser/resolve.hpp"
 
 namespace ndcomp::cli {
+
+namespace {
+
+/// The fields of the compensate command a measured step reads.
+template <class Options>
+Expected<comp::Compensation> measured_step(const Options& o, const LoadedProgram& original, const LoadedProgram& ran,
+                                           const kin::Machine& machine, std::optional<comp::MeasuredRun>& run) {
+  // The ideal path: the ORIGINAL program's (or the design curve), whatever program the log is of.
+  std::optional<est::IdealPath> own;
+  if (!o.settings.ideal) {
+    auto path = comp::ideal_path(original.program, original.toolpath, machine);
+    if (!path) return Error{path.error()};
+    own.emplace(std::move(*path));
+  }
+  const auto text = read_file(o.measured);
+  if (!text) return Error{text.error()};
+  kin::TraceRequirements needs;
+  for (int k = 0; k < kin::kAxisCount; ++k) needs.axes[static_cast<std::size_t>(k)] = machine.has_axis[k];
+  const auto log = kin::read_trace(o.measured, *text, needs);
+  if (!log) return Error{log.error()};
+  auto measured = comp::measured_run(*log, machine, ran.program, ran.toolpath);
+  if (!measured) return Error{measured.error()};
+  run = std::move(*measured);
+  return comp::compensate_measured(ran.program, ran.toolpath, machine, own ? *own : *o.settings.ideal, *run, o.settings);
+}
+
+}  // namespace
 
 Runner add_compensate_command(CLI::App& app) {
   struct Options {
@@ -30,6 +59,7 @@ Runner add_compensate_command(CLI::App& app) {
     bool quiet = false;
     bool json = false;
     std::string ideal;
+    std::string measured, measured_program;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -73,6 +103,16 @@ Runner add_compensate_command(CLI::App& app) {
                   "j, k and a run number): every prediction is measured against it instead of the program's own "
                   "geometry; without i, j, k the tool axis is left as programmed (as --tip-only)")
       ->check(CLI::ExistingFile);
+  auto* measured = cmd->add_option("--measured", o->measured,
+                  "The machine in the loop: a log the controller recorded while it ran the program (t and every "
+                  "axis' X_cmd, X_act ...; tool-tip columns optional): one step from its errors against the "
+                  "program's ideal path, the model only as the sensitivity and the safety check")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--measured-program", o->measured_program,
+                  "The program the --measured log is of, corrected one step further (default: the program itself; "
+                  "after the first run, the program the last step wrote)")
+      ->check(CLI::ExistingFile)
+      ->needs(measured);
   cmd->add_option("--summary", o->summary, "Summary JSON");
   add_json_flag(*cmd, o->json, o->output);
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table");
@@ -84,7 +124,7 @@ Runner add_compensate_command(CLI::App& app) {
       report(fmt::format("ndcomp compensate: error: {}", *why));
       return kExitUsage;
     }
-    auto out = open_outputs(o->output, o->summary, {o->program, o->machine, o->ideal});
+    auto out = open_outputs(o->output, o->summary, {o->program, o->machine, o->ideal, o->measured, o->measured_program});
     if (!out) return kExitBadInput;
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
@@ -103,8 +143,21 @@ Runner add_compensate_command(CLI::App& app) {
       o->settings.ideal = &*design;
       if (curve->axes.empty()) o->settings.correct_orientation = false;  // no tool axis to turn towards
     }
-    const auto c = [&] {
+    // The program corrected: the original, or (--measured-program) the one the log is of.
+    std::optional<LoadedProgram> measured_program;
+    if (!o->measured_program.empty()) {
+      measured_program = load_program(o->measured_program, o->read, nullptr, o->quiet);
+      if (!measured_program) return kExitBadInput;
+    }
+    const LoadedProgram& ran = measured_program ? *measured_program : *loaded;
+    const std::string& ran_file = measured_program ? o->measured_program : o->program;
+    std::optional<comp::MeasuredRun> run;
+    const auto c = [&]() -> Expected<comp::Compensation> {
       Progress progress("compensate", o->quiet);  // erased before anything else is printed
+      if (!o->measured.empty()) {
+        progress.update(0, 1, "log");
+        return measured_step(*o, *loaded, ran, *machine, run);
+      }
       // The bar counts predictions as if all were made; the run may end sooner.
       const auto most = static_cast<std::size_t>(o->settings.max_iterations) + 1;
       progress.update(0, most, "predictions");
@@ -116,15 +169,17 @@ Runner add_compensate_command(CLI::App& app) {
       return kExitBadInput;
     }
     // A program that could not be improved is written back unchanged, byte for byte.
-    const std::string text = c->best == 0 ? loaded->program.source : comp::corrected_text(loaded->program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}{}, gain {}, cap {} mm {} deg, iteration {} of {}",
+    const std::string how = run ? fmt::format("one step from the log {}", o->measured)
+                                : fmt::format("iteration {} of {}", c->best, c->iterations.size() - 1);
+    const std::string text = c->best == 0 ? ran.program.source : comp::corrected_text(ran.program, *c, {fmt::format("ndcomp {} compensate: machine {}, objective {}{}{}, gain {}, cap {} mm {} deg, {}",
                              kVersion, machine->name, o->objective, o->settings.correct_orientation ? "" : " (tool tip only)",
                              o->ideal.empty() ? "" : ", ideal " + o->ideal, o->settings.gain,
-                             o->settings.cap_mm, o->cap_deg, c->best, c->iterations.size() - 1)});
+                             o->settings.cap_mm, o->cap_deg, how)});
     // The corrected program must read back cleanly; anything else is a defect of ours.
     const nc::ParseResult again = nc::parse(o->output + " (corrected, not written)", text);
-    // Read back as the original was: its tool table, its subroutine files beside it.
+    // Read back as the program corrected was: its tool table, its subroutine files beside it.
     nc::ResolveOptions read_back = o->read.resolve_options().value();
-    read_back.subroutine_path.push_back(std::filesystem::path(o->program).parent_path().string());
+    read_back.subroutine_path.push_back(std::filesystem::path(ran_file).parent_path().string());
     const nc::ResolveResult resolved = nc::resolve(again.program, read_back);
     if (!again.ok() || !resolved.ok()) {
       const auto& why = again.ok() ? resolved.diagnostics : again.diagnostics;
@@ -134,6 +189,18 @@ Runner add_compensate_command(CLI::App& app) {
     }
     nlohmann::ordered_json j;
     j["program"] = o->program;
+    if (run) {
+      j["measured"] = {{"log", o->measured},
+                       {"program", ran_file},
+                       {"rows", run->rows},
+                       {"feed_rows", run->samples.actual.size()},
+                       {"period_s", run->period_s},
+                       {"coverage", run->coverage},
+                       {"command_offset_mm", run->command_offset_mm},
+                       {"lag_s", run->lag_s},
+                       {"noise_mm", run->noise_mm},
+                       {"model_lag_s", c->model_lag_s}};
+    }
     j["machine"] = machine->name;
     j["objective"] = o->objective;
     j["points"] = c->points;
@@ -143,7 +210,15 @@ Runner add_compensate_command(CLI::App& app) {
     j["stopped"] = comp::to_string(c->stopped);
     j["iterations"] = nlohmann::ordered_json::array();
     std::string table = fmt::format("{}: {} points corrected ({} of them in inserted blocks) on machine {}, objective {}\n",
-                                    o->program, c->points, c->iterations[c->best].inserted, machine->name, o->objective);
+                                    ran_file, c->points, c->iterations[c->best].inserted, machine->name, o->objective);
+    if (run) {
+      table += fmt::format("  log {}: {} rows at {:.4g} ms, {} on feed moves, their command within {:.4f} mm of the "
+                           "program's path over {:.1f} % of it; the actual tool tip lags the command by {:.1f} ms "
+                           "(model: {:.1f} ms); noise on the actual tool tip {:.4f} mm\n",
+                           o->measured, run->rows, 1000 * run->period_s, run->samples.actual.size(),
+                           run->command_offset_mm, 100 * run->coverage, 1000 * run->lag_s, 1000 * c->model_lag_s,
+                           run->noise_mm);
+    }
     table += fmt::format("  {:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>7} {:>8}\n", "iter", "ND MAX", "ND RMS",
                          "clas. MAX", "clas. RMS", "orient MAX", "form", "correction", "turn", "inserted");
     for (std::size_t k = 0; k < c->iterations.size(); ++k) {
@@ -151,7 +226,8 @@ Runner add_compensate_command(CLI::App& app) {
       if (!i.not_predicted.empty()) {
         table += fmt::format("  {:>4} not predicted (taken as worse): {}\n", k, i.not_predicted);
       } else {
-        table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", k,
+        const std::string label = !run ? std::to_string(k) : k == 0 ? "log" : "model";
+        table += fmt::format("  {:>4} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.4f} {:>10.6f} {:>11.6f} {:>7.4f} {:>8}{}\n", label,
                            i.nd_max, i.nd_rms, i.classic_max, i.classic_rms, units::rad_to_deg(i.orientation_max_rad),
                            i.form_error_mm, i.largest_correction_mm, units::rad_to_deg(i.largest_turn_rad), i.inserted,
                            k == c->best ? "  <- written" : i.worse.empty() ? "" : "  worse: " + i.worse);
@@ -173,7 +249,9 @@ Runner add_compensate_command(CLI::App& app) {
                                  {"inserted", i.inserted},
                                  {"not_predicted", i.not_predicted.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(i.not_predicted)}});
     }
-    table += "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
+    table += run ? "  (mm; orientation and turn in deg; log: errors of the logged path, model: of the corrected program "
+                   "predicted, against the original program's)\n"
+                 : "  (mm; orientation and turn in deg; errors of the predicted path against the original program's)\n";
     if (!c->unchanged.empty()) table += fmt::format("  the original is written back unchanged: {}\n", c->unchanged);
     if (const comp::Iteration& b = c->iterations[c->best]; o->objective == "nd" && c->best > 0) {
       table += fmt::format("  warning: objective nd corrects the form only; the part is left where the best fit "

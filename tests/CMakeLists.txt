@@ -46,3 +46,7 @@ add_test(NAME Install.EmbedExampleBuildsAgainstTheInstalledPackage
 add_test(NAME Batch.GnuParallelOverThreeProgramsAndTwoMachines
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/batch/parallel_test.sh $<TARGET_FILE:ndcomp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Batch.GnuParallelOverThreeProgramsAndTwoMachines PROPERTIES LABELS acceptance)
+# bench/machine_in_the_loop.sh: two runs of the machine in the loop on every plant.
+add_test(NAME MachineInTheLoop.NoRunWorseAndTheFirstCutsOnEveryPlant
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compensator/machine_in_the_loop_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(MachineInTheLoop.NoRunWorseAndTheFirstCutsOnEveryPlant PROPERTIES LABELS acceptance)

@@ -14,6 +14,8 @@
 #include "ndcomp/predictor/path.hpp"
 #include "ndcomp/predictor/simulate.hpp"
 
+#include "ndcomp/compensator/measured.hpp"
+
 #include "corrected_program.hpp"
 #include "error_profile.hpp"
 #include "junction_guard.hpp"
@@ -203,13 +205,32 @@ class Compensator {
       }
       if (tolerance_reached()) return finish(Termination::kToleranceReached);
       if (k == options_.max_iterations) break;
-      const Errors errors = errors_of(base_);
-      nodes_ = placement_.inserted_where_the_error_bends(std::move(nodes_), errors.tip, options_);
-      step_nodes_against_the_error(errors, k == 0);
-      smooth_corrections_along_the_path();
-      bound_to_caps_and_axis_limits();
-      guard_.relax_slowed_junctions(nodes_, corrected_);
+      take_step(k == 0);
     }
+    return finish(Termination::kMaxIterations);
+  }
+
+  /// One step from a measurement of the program on the machine (its log) in place of a
+  /// prediction; the step's program is predicted on the model as its safety check.
+  Expected<Compensation> step_from_log(const MeasuredRun& run) {
+    Measurement measured = measure_samples(ideal_, run.samples, run.duration_s);
+    summarize(measured.figures);
+    step_from({measured.figures, std::move(measured.samples), measured.estimate.m});
+    keep_as_best(tp_);
+    if (tolerance_reached()) return finish(Termination::kToleranceReached);
+    take_step(false);  // the tool tip and axis together: the next log shows both
+    std::vector<std::size_t> at;
+    auto corrected = corrected_.toolpath(nodes_, at);
+    if (!corrected) return Error{corrected.error()};
+    Prediction next = predict_and_measure(*corrected);
+    out_.model_lag_s = lag_of(next.samples.command, next.samples.actual, m_.interpolator.period_s, 0.5);
+    const std::string not_predicted = next.figures.not_predicted;
+    summarize(std::move(next.figures), false);
+    if (!not_predicted.empty()) {
+      out_.unchanged = fmt::format("the corrected program cannot be predicted on the model: {}", not_predicted);
+      return finish(Termination::kMaxIterations);
+    }
+    keep_as_best(std::move(*corrected));
     return finish(Termination::kMaxIterations);
   }
 
@@ -249,8 +270,21 @@ class Compensator {
     return p;
   }
 
-  /// The prediction's figures with the corrections that made it, judged against the original's.
-  const Iteration& summarize(Iteration it) {
+  /// One step from the base: nodes inserted where the error bends, each moved against the
+  /// error around it, the corrections averaged along the path, bounded, and no junction slowed.
+  /// `first`: the tool tip waits for the tool axis' first turn.
+  void take_step(bool first) {
+    const Errors errors = errors_of(base_);
+    nodes_ = placement_.inserted_where_the_error_bends(std::move(nodes_), errors.tip, options_);
+    step_nodes_against_the_error(errors, first);
+    smooth_corrections_along_the_path();
+    bound_to_caps_and_axis_limits();
+    guard_.relax_slowed_junctions(nodes_, corrected_);
+  }
+
+  /// The prediction's figures with the corrections that made it, judged against the original's
+  /// (`judged`).
+  const Iteration& summarize(Iteration it, bool judged = true) {
     for (const Node& n : nodes_) {
       it.largest_correction_mm = std::max(it.largest_correction_mm, n.correction.norm());
       it.largest_turn_rad = std::max(it.largest_turn_rad, n.turn.norm());
@@ -258,7 +292,7 @@ class Compensator {
       it.inserted += n.fraction < 1 ? 1 : 0;
       it.at_limit += n.at_limit ? 1 : 0;
     }
-    it.worse = worse_than(it, out_.iterations.empty() ? it : out_.iterations.front(), options_.never_worse);
+    if (judged) it.worse = worse_than(it, out_.iterations.empty() ? it : out_.iterations.front(), options_.never_worse);
     out_.iterations.push_back(std::move(it));
     if (options_.progress) options_.progress(out_.iterations.size() - 1, static_cast<std::size_t>(options_.max_iterations));
     return out_.iterations.back();
@@ -361,7 +395,8 @@ class Compensator {
     out_.stopped = why;
     out_.edit = corrected_.words(out_.toolpath, best_nodes_, placement_.writable());
     out_.points = static_cast<std::size_t>(std::count_if(best_nodes_.begin(), best_nodes_.end(), [](const Node& n) { return !n.pinned; }));
-    if (out_.best == 0 && out_.iterations.size() > 1) {
+    if (out_.best == 0 && !out_.unchanged.empty()) out_.points = 0;
+    if (out_.best == 0 && out_.iterations.size() > 1 && out_.unchanged.empty()) {
       // Why: the measure that held back the prediction the objective liked best.
       const Iteration& original = out_.iterations.front();
       std::size_t k = 1;
@@ -397,22 +432,51 @@ class Compensator {
   Compensation out_;
 };
 
+/// What both entry points read of a program first: its path and its programmed geometry.
+struct Programmed {
+  pred::Path path;
+  pred::ProgrammedPath programmed;
+};
+Expected<Programmed> programmed_of(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
+                                   const CompensateOptions& options) {
+  if (auto why = options.invalid()) throw std::invalid_argument("CompensateOptions: " + *why);
+  auto path = pred::build_path(program, tp, m);
+  if (!path) return Error{path.error()};
+  Programmed out{std::move(*path), {}};
+  out.programmed = pred::programmed_path(m, out.path);
+  if (out.programmed.tips.empty()) return pred::no_feed_moves(program.file);
+  return out;
+}
+
 }  // namespace
 
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options) {
-  if (auto why = options.invalid()) throw std::invalid_argument("CompensateOptions: " + *why);
-  auto path = pred::build_path(program, tp, m);
-  if (!path) return Error{path.error()};
-  const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
-  if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
+  const auto p = programmed_of(program, tp, m, options);
+  if (!p) return Error{p.error()};
   std::optional<est::IdealPath> own;
-  if (!options.ideal) own.emplace(ideal_path(programmed));
+  if (!options.ideal) own.emplace(ideal_path(p->programmed));
   const est::IdealPath& ideal = options.ideal ? *options.ideal : *own;
-  const NodePlacement placement(program, tp, m, *path, programmed, ideal, options.ideal == nullptr);
-  const auto guard = JunctionGuard::make(program, m, *path, placement, options);
+  const NodePlacement placement(program, tp, m, p->path, p->programmed, ideal, options.ideal == nullptr);
+  const auto guard = JunctionGuard::make(program, m, p->path, placement, options);
   if (!guard) return Error{guard.error()};
   return Compensator(program, tp, m, options, ideal, placement, *guard).run();
+}
+
+Expected<Compensation> compensate_measured(const nc::Program& ran, const nc::Toolpath& tp, const kin::Machine& m,
+                                           const est::IdealPath& ideal, const MeasuredRun& run,
+                                           const CompensateOptions& options) {
+  const auto p = programmed_of(ran, tp, m, options);
+  if (!p) return Error{p.error()};
+  // No point inserted where the error bends by what the log's noise makes of it (1 um of noise
+  // on the S-path's log at the 1 um tolerance: 402 blocks inserted in the first run, 2,100 by
+  // the third, ND MAX worse from the second on): five deviations of the noise at least.
+  CompensateOptions o = options;
+  o.insert_tolerance_mm = o.insert_tolerance_mm > 0 ? std::max(o.insert_tolerance_mm, 5 * run.noise_mm) : 0.0;
+  const NodePlacement placement(ran, tp, m, p->path, p->programmed, ideal, false);
+  const auto guard = JunctionGuard::make(ran, m, p->path, placement, o);
+  if (!guard) return Error{guard.error()};
+  return Compensator(ran, tp, m, o, ideal, placement, *guard).step_from_log(run);
 }
 
 int corrected_decimals(const nc::Toolpath& tp) {

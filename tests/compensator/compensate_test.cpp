@@ -11,6 +11,7 @@
 #include <regex>
 #include <sstream>
 
+#include "ndcomp/compensator/measured.hpp"
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/predictor/path.hpp"
 #include "ndcomp/predictor/identify.hpp"
@@ -170,6 +171,50 @@ Example example(const char* name) {
 double word(const std::string& line, char letter) {
   const std::size_t at = line.find(letter);
   return at == std::string::npos ? std::nan("") : std::stod(line.substr(at + 1));
+}
+
+TEST(Compensate, OneStepFromTheLogOfAMachineUnlikeTheModel) {
+  // The machine: the ab-table with velocity feed-forward 0.3 on its rotary axes, which the
+  // model lacks. Its log of the S-path (the simulator's trace of it, every column) against the
+  // model's ideal path; one step on the model; the written program run on the machine and
+  // measured against the original's path by the estimator.
+  const kin::Machine model = *kin::load_machine("ab-table").machine;
+  std::string text;
+  for (const auto& [name, t] : kin::builtin_machines()) {
+    if (name == kin::kDefaultMachine) text = t;
+  }
+  std::size_t at = 0;
+  for (const char* axis : {"[axes.A.servo]", "[axes.B.servo]"}) {
+    at = text.find("velocity_feedforward = 0.0", text.find(axis));
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 26, "velocity_feedforward = 0.3");
+  }
+  const auto parsed = kin::parse_machine("rotary-ff.toml", text);
+  ASSERT_TRUE(parsed.machine) << (parsed.diagnostics.empty() ? "" : parsed.diagnostics.front().format());
+  const kin::Machine& plant = *parsed.machine;
+  const auto [source, original] = example("s-path");
+  ASSERT_TRUE(original.ok()) << original.messages();
+  kin::TraceWriter log(plant);
+  ASSERT_TRUE(pred::simulate(original.parsed.program, original.tp(), plant, [&](const kin::TraceSample& s) { log.add(s); }));
+  const auto trace = kin::read_trace("log.csv", log.text(), {});
+  ASSERT_TRUE(trace) << trace.error();
+  const auto run = measured_run(*trace, model, original.parsed.program, original.tp());
+  ASSERT_TRUE(run) << run.error();
+  const auto ideal = ideal_path(original.parsed.program, original.tp(), model);
+  ASSERT_TRUE(ideal) << ideal.error();
+  const auto c = compensate_measured(original.parsed.program, original.tp(), model, *ideal, *run);
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_EQ(c->iterations.size(), 2u);
+  EXPECT_EQ(c->best, 1u);
+  const auto [before, before_rms] = nd_of(source, original, plant);
+  EXPECT_NEAR(c->iterations[0].nd_max, before, 1e-6);  // the log's figures are the machine's
+  const auto [after, after_rms] = nd_of(corrected_text(original.parsed.program, *c), original, plant);
+  // On the machine, not the model: ND MAX 0.1292 -> 0.0076 mm (94.1 %), RMS 0.0755 -> 0.0036
+  // mm; the model predicts 0.0718 mm for it (measured 2026-12-18).
+  EXPECT_LT(after, 0.1 * before);
+  EXPECT_LT(after_rms, 0.1 * before_rms);
+  // The model's prediction of the written program is its own, not the machine's.
+  EXPECT_GT(std::fabs(c->iterations[1].nd_max - after), 1e-4);
 }
 
 TEST(Compensate, InsertedBlocksKeepTheTimeAndStopsStayWhereTheyAre) {

@@ -250,6 +250,59 @@ TEST_F(Cli, CompensateSettingsOutOfTheLibrarysBoundsAreUsageErrors) {
   EXPECT_FALSE(fs::exists(path("x.nc")));
 }
 
+TEST_F(Cli, CompensateFromAMeasuredLogWritesTheNextProgram) {
+  // The machine's log of the S-path (here the model's own trace, every column), one step.
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -q -o '{}'", path("log.csv"))).code, 0);
+  RunResult r = ndcomp(fmt::format("compensate examples/s-path.nc --measured '{}' -o '{}' --summary '{}'", path("log.csv"),
+                                   path("next.nc"), path("next.json")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("   log   0.199209"), std::string::npos) << r.out;  // the log's figures: the model's prediction
+  EXPECT_NE(r.out.find("  model "), std::string::npos) << r.out;
+  const auto j = nlohmann::ordered_json::parse(test::slurp(path("next.json")));
+  ASSERT_TRUE(j.contains("measured"));
+  std::string keys;
+  for (const auto& [key, value] : j["measured"].items()) keys += key + " ";
+  EXPECT_EQ(keys, "log program rows feed_rows period_s coverage command_offset_mm lag_s noise_mm model_lag_s ");
+  EXPECT_EQ(j["measured"]["feed_rows"], 16402);
+  EXPECT_EQ(j["best"], 1);
+  EXPECT_LT(j["iterations"][1]["nd_max_mm"].get<double>(), 0.1 * j["iterations"][0]["nd_max_mm"].get<double>());
+  // The next run: the written program is the one the next log is of.
+  ASSERT_EQ(ndcomp(fmt::format("simulate '{}' -q -o '{}'", path("next.nc"), path("log1.csv"))).code, 0);
+  r = ndcomp(fmt::format("compensate examples/s-path.nc --measured '{}' --measured-program '{}' -q -o '{}'", path("log1.csv"),
+                         path("next.nc"), path("next2.nc")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(path("next2.nc")));
+}
+
+TEST_F(Cli, CompensateRefusesALogThatIsNotOfTheProgramWithNothingWritten) {
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/butterfly.nc -q -o '{}'", path("other.csv"))).code, 0);
+  RunResult r = ndcomp(fmt::format("compensate examples/s-path.nc --measured '{}' -q -o '{}'", path("other.csv"), path("x.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("a log of another program?"), std::string::npos) << r.err;
+  // A log without the B axis' columns.
+  ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -q -o '{}'", path("log.csv"))).code, 0);
+  std::string text = test::slurp(path("log.csv")), cut;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::istringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    std::string out;
+    for (std::size_t i = 0; i < 3 + 10; ++i) {  // t block rapid and X..B _cmd, X..A _act (not B_act)
+      if (i == 12) continue;
+      out += (out.empty() ? "" : ",") + cells[i];
+    }
+    cut += out + "\n";
+  }
+  write("cut.csv", cut);
+  r = ndcomp(fmt::format("compensate examples/s-path.nc --measured '{}' -q -o '{}'", path("cut.csv"), path("x.nc")));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("B_act"), std::string::npos) << r.err;
+  r = ndcomp(fmt::format("compensate examples/s-path.nc --measured-program examples/s-path.nc -q -o '{}'", path("x.nc")));
+  EXPECT_EQ(r.code, 2);  // --measured-program needs --measured
+  EXPECT_FALSE(fs::exists(path("x.nc")));
+}
+
 TEST_F(Cli, OutputThroughALinkReplacesTheFileItNamesNeverTheLink) {
   write("real.nc", "old\n");
   fs::create_symlink("real.nc", path("link.nc"));

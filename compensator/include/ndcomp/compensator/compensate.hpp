@@ -130,6 +130,9 @@ struct Compensation {
   std::string unchanged;
   std::size_t points = 0;            ///< points corrected (inserted ones included; iterations[best].inserted of them)
   Termination stopped = Termination::kMaxIterations;
+  /// compensate_measured: the actual tool tip's lag behind the command in the model's
+  /// prediction of the corrected program (lag_of), to set beside the log's.
+  double model_lag_s = 0;
 };
 
 /// The ideal path every prediction of a program is measured against: its programmed tool tips
@@ -158,6 +161,21 @@ Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples sample
 /// Throws std::invalid_argument where options.invalid() (a contract violation).
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options = {});
+
+struct MeasuredRun;
+/// The machine in the loop: `ran` (the program the machine ran: the original, or the program
+/// an earlier step wrote) corrected one step further against the errors `run` (its log,
+/// measured_run) shows against `ideal` (the ORIGINAL program's ideal path, or its design
+/// curve). Each of ran's points is placed on `ideal` at the nearest point walked to from the
+/// point before; the machine model serves as the sensitivity only (inverse kinematics, the
+/// junction guard) and as the safety check: the corrected program is predicted on it.
+/// iterations[0] holds the figures measured from the log, iterations[1] the model's prediction
+/// of the corrected program (not judged against the log's: another source). The original is
+/// written back (best 0) where the log's errors are within the tolerance already, or where the
+/// model cannot predict the corrected program (`unchanged` says why).
+Expected<Compensation> compensate_measured(const nc::Program& ran, const nc::Toolpath& tp, const kin::Machine& m,
+                                           const est::IdealPath& ideal, const MeasuredRun& run,
+                                           const CompensateOptions& options = {});
 
 /// Decimals at least of every corrected word: 4 (0.1 um, 0.0001 deg), 5 in a program that uses
 /// inch (0.25 um); in the source's own style otherwise, and a source in whole millimetres
