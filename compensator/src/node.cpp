@@ -166,7 +166,7 @@ std::vector<Node> NodePlacement::inserted_where_the_error_bends(std::vector<Node
       const auto [deviation, u] = errors.bulge(n.place.run, start.s + spacing, n.place.s - spacing);
       if (deviation > options.insert_tolerance_mm) {
         const double w = (u - start.s) / (n.place.s - start.s);
-          Node inserted = node_on(g, from + w * (n.fraction - from), {n.place.run, u});
+        Node inserted = node_on(g, from + w * (n.fraction - from), {n.place.run, u});
         const Vec3 before = prev ? prev->correction : Vec3::Zero();
         inserted.correction = before + w * (n.correction - before);  // the corrected path as it was
         const Vec3 turned = prev ? prev->turn : Vec3::Zero();
