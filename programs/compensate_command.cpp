@@ -39,7 +39,7 @@ Expected<comp::Compensation> measured_step(const Options& o, const LoadedProgram
   for (int k = 0; k < kin::kAxisCount; ++k) needs.axes[static_cast<std::size_t>(k)] = machine.has_axis[k];
   const auto log = kin::read_trace(o.measured, *text, needs);
   if (!log) return Error{log.error()};
-  auto measured = comp::measured_run(*log, machine, ran.program, ran.toolpath);
+  auto measured = comp::measured_run(*log, machine, ran.program, ran.toolpath, o.log_check);
   if (!measured) return Error{measured.error()};
   run = std::move(*measured);
   return comp::compensate_measured(ran.program, ran.toolpath, machine, own ? *own : *o.settings.ideal, *run, o.settings);
@@ -60,6 +60,7 @@ Runner add_compensate_command(CLI::App& app) {
     bool json = false;
     std::string ideal;
     std::string measured, measured_program;
+    comp::LogCheck log_check;
     comp::CompensateOptions settings;
     ReadOptions read;
   };
@@ -108,6 +109,12 @@ Runner add_compensate_command(CLI::App& app) {
                   "axis' X_cmd, X_act ...; tool-tip columns optional): one step from its errors against the "
                   "program's ideal path, the model only as the sensitivity and the safety check")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--log-tolerance", o->log_check.path_tolerance_mm,
+                  "How far the --measured log's command may lie from the program's path [mm] (the controller's own "
+                  "blending); farther, it is taken for a log of another program")
+      ->check(checked_by(&comp::LogCheck::path_tolerance_mm))
+      ->capture_default_str()
+      ->needs(measured);
   cmd->add_option("--measured-program", o->measured_program,
                   "The program the --measured log is of, corrected one step further (default: the program itself; "
                   "after the first run, the program the last step wrote)")

@@ -50,3 +50,9 @@ set_tests_properties(Batch.GnuParallelOverThreeProgramsAndTwoMachines PROPERTIES
 add_test(NAME MachineInTheLoop.NoRunWorseAndTheFirstCutsOnEveryPlant
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compensator/machine_in_the_loop_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(MachineInTheLoop.NoRunWorseAndTheFirstCutsOnEveryPlant PROPERTIES LABELS acceptance)
+# bench/linuxcnc_loop.sh: LinuxCNC run headless as the machine (one LinuxCNC at a time; its
+# launcher ends processes by name; it runs in real time: alone).
+add_test(NAME MachineInTheLoop.LinuxCncRunsTheCorrectedSPathThreeTimes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compensator/linuxcnc_loop_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_SOURCE_DIR}/../shared/linuxcnc-sim)
+set_tests_properties(MachineInTheLoop.LinuxCncRunsTheCorrectedSPathThreeTimes PROPERTIES LABELS acceptance RUN_SERIAL TRUE)

@@ -19,8 +19,9 @@ namespace ndcomp::comp {
 /// How closely a log must match the program it is said to be of.
 struct LogCheck {
   /// A feed row's command tool tip lies at most this far from the program's path [mm]: the
-  /// controller's own interpolation (corner blending) stays within it, another program does not.
-  double path_tolerance_mm = 0.1;
+  /// controller's own interpolation stays within it (LinuxCNC's G64 blends the S-path's blocks
+  /// up to 0.104 mm off), another program does not.
+  double path_tolerance_mm = 0.5;
   /// The log's command passes at least this share of the program's feed path.
   double min_coverage = 0.98;
   /// The rows are evenly spaced, and at the machine's interpolation or servo period, within
