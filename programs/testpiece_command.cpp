@@ -1,17 +1,38 @@
 // `ndcomp testpiece`: the S-path and butterfly test programs of the paper.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <memory>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "ndcomp/core/files.hpp"
 #include "ndcomp/estimator/design_curve.hpp"
+#include "ndcomp/parser/resolve.hpp"
+#include "ndcomp/predictor/simulate.hpp"
 #include "ndcomp/testpiece/testpiece.hpp"
 
 namespace ndcomp::cli {
 namespace {
 constexpr double kDesignChordMm = 1e-5;  // the design curve 100 times finer than the default program
+
+/// The excitation program of as many cycles as take `duration_s` of motion at least, one cycle's
+/// time predicted on the machine (its in-position waits and servo lag make it half as long again
+/// as the moves' own times).
+Expected<std::string> excitation_program(const kin::Machine& m, double duration_s, testpiece::ExcitationOptions o) {
+  o.cycles = 1;
+  const auto one = testpiece::excitation(m, o);
+  if (!one) return one;
+  const nc::ParseResult parsed = nc::parse("excitation", *one);
+  const nc::ResolveResult resolved = nc::resolve(parsed.program);
+  if (!parsed.ok() || !resolved.ok()) return Error{"the excitation program does not read back (a defect of ndcomp)"};
+  const auto summary = pred::simulate(parsed.program, resolved.toolpath, m, [](const kin::TraceSample&) {});
+  if (!summary) return Error{summary.error()};
+  o.cycle_s = summary->duration_s;
+  o.cycles = std::max(1, static_cast<int>(std::ceil(duration_s / o.cycle_s)));
+  return testpiece::excitation(m, o);
+}
+
 }  // namespace
 
 Runner add_testpiece_command(CLI::App& app) {
@@ -21,13 +42,20 @@ Runner add_testpiece_command(CLI::App& app) {
     std::string output;
     std::string ideal;
     testpiece::ProgramOptions program;
+    testpiece::ExcitationOptions excitation;
+    double duration_s = 60;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("testpiece", "Write the NC program of a test piece: the "
-                                                  "S-path or the butterfly of the paper");
-  cmd->add_option("piece", o->piece, "s-path or butterfly")
+                                                  "S-path or the butterfly of the paper, or a machine's "
+                                                  "identification program");
+  cmd->add_option("piece", o->piece, "s-path, butterfly, or excitation (every axis of the machine back and forth at "
+                                     "three speeds within its limits, for identify)")
       ->required()
-      ->check(CLI::IsMember({"s-path", "butterfly"}));
+      ->check(CLI::IsMember({"s-path", "butterfly", "excitation"}));
+  cmd->add_option("--duration", o->duration_s, "excitation: motion time on the machine's model, at least [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--machine,-m", o->machine, "Machine file, or a shipped machine's name")
       ->capture_default_str();
   cmd->add_flag("--rtcp", o->program.rtcp, "Tool-tip coordinates under G43.4 with G94 feed "
@@ -46,10 +74,11 @@ Runner add_testpiece_command(CLI::App& app) {
   return [o]() {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
-    o->program.tool_version = kVersion;
+    o->program.tool_version = o->excitation.tool_version = kVersion;
     const testpiece::TestPiece piece =
         o->piece == "s-path" ? testpiece::s_path() : testpiece::butterfly();
-    const auto text = testpiece::program(piece, *machine, o->program);
+    const auto text = o->piece == "excitation" ? excitation_program(*machine, o->duration_s, o->excitation)
+                                               : testpiece::program(piece, *machine, o->program);
     if (!text) {
       report(fmt::format("ndcomp testpiece: error: {}", text.error()));
       return kExitBadInput;
@@ -58,6 +87,10 @@ Runner add_testpiece_command(CLI::App& app) {
     // Both files appear together, only once both are complete.
     auto out = open_outputs(o->output, o->ideal, {o->machine});
     if (!out) return kExitBadInput;
+    if (o->piece == "excitation" && !o->ideal.empty()) {
+      report("ndcomp testpiece: error: --write-ideal is for s-path and butterfly: an excitation program has no design");
+      return kExitUsage;
+    }
     std::string curve;
     if (!o->ideal.empty()) {
       std::vector<est::Vec3> tips, axes;

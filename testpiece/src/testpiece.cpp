@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -191,4 +192,78 @@ Expected<std::string> program(const TestPiece& piece, const kin::Machine& machin
   return out;
 }
 
+namespace {
+
+/// The sweeps' feeds as shares of the axis' velocity limit. At 15 / 40 / 80 % identify fitted the
+/// ab-table's A inertia 3.2 % off (claiming 0.013 %); at 20 / 50 / 100 % within 0.17 %.
+constexpr std::array<double, 3> kFeedShares{0.2, 0.5, 1.0};
+
+/// One axis' part of the excitation: its centre and stroke, in file units (mm, deg).
+struct Stroke {
+  int axis = 0;
+  double centre = 0, amplitude = 0, velocity = 0, acceleration = 0;  ///< per min for the velocity
+};
+
+Stroke stroke_of(const kin::Machine& m, int a) {
+  const kin::AxisLimits& l = m.limits[static_cast<std::size_t>(a)];
+  const bool rotary = kin::is_rotary(a);
+  const double unit = rotary ? units::rad_to_deg(1.0) : 1.0;
+  Stroke s;
+  s.axis = a;
+  s.velocity = l.velocity * unit * 60;
+  s.acceleration = l.acceleration * unit;
+  // No sweep longer than about 3 s at its slowest feed (a slow machine's excitation would
+  // otherwise take minutes per cycle: 286 s on the 20 mm/s xyzac-trt).
+  s.amplitude = std::min(rotary ? 30.0 : 40.0, kFeedShares[0] * l.velocity * unit * 3);
+  if (l.continuous) return s;
+  const double lo = l.min * unit, hi = l.max * unit;
+  s.amplitude = std::min(s.amplitude, 0.4 * (hi - lo) / 2);
+  s.centre = lo + s.amplitude <= 0 && 0 <= hi - s.amplitude ? 0.0 : (lo + hi) / 2;
+  return s;
+}
+
+}  // namespace
+
+Expected<std::string> excitation(const kin::Machine& machine, const ExcitationOptions& options) {
+  if (options.cycles < 1) return Error{fmt::format("{} cycles: at least 1", options.cycles)};
+  std::vector<Stroke> strokes;
+  for (int a = 0; a < kin::kAxisCount; ++a) {
+    if (machine.has_axis[a]) strokes.push_back(stroke_of(machine, a));
+  }
+  if (strokes.empty()) return Error{fmt::format("machine {} has no axis", machine.name)};
+  auto word = [](const Stroke& s, double value) {
+    return fmt::format("{}{:.4f}", kin::kAxisLetters[s.axis], value);
+  };
+  std::string centre, cycle;
+  for (const Stroke& s : strokes) centre += fmt::format(" {}", word(s, s.centre));
+  for (const Stroke& s : strokes) {
+    const double a = s.amplitude, reversal = 0.05 * a;
+    for (const double share : kFeedShares) {
+      const double feed = share * s.velocity;
+      cycle += fmt::format("G01 {} F{:.1f}\n", word(s, s.centre + a), feed);
+      cycle += fmt::format("G01 {}\n", word(s, s.centre - a));
+      cycle += fmt::format("G01 {}\n", word(s, s.centre - a + reversal));
+      cycle += fmt::format("G01 {}\n", word(s, s.centre - a));
+    }
+    cycle += fmt::format("G01 {} F{:.1f}\n", word(s, s.centre), 0.4 * s.velocity);
+  }
+  // All axes together: half their strokes, alternately up and down, and back; the feed that of
+  // the slowest axis at 40 % (a combined move's feed is its length's, so each axis stays within).
+  std::string out_words;
+  double slowest = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const Stroke& s = strokes[k];
+    out_words += fmt::format(" {}", word(s, s.centre + (k % 2 == 0 ? 0.5 : -0.5) * s.amplitude));
+    slowest = std::min(slowest, 0.4 * s.velocity);
+  }
+  cycle += fmt::format("G01{} F{:.1f}\nG01{}\n", out_words, slowest, centre);
+  std::string text = fmt::format("(ndcomp {} testpiece excitation: machine {}, {} cycle{}{})\n", options.tool_version,
+                                 machine.name, options.cycles, options.cycles == 1 ? "" : "s",
+                                 options.cycle_s > 0 ? fmt::format(" of {:.1f} s of motion each", options.cycle_s) : "");
+  text += fmt::format("G21 G90 G94 G17 G40 G49 G80\nG00{}\n", centre);
+  for (int c = 0; c < options.cycles; ++c) text += cycle;
+  return text + "M30\n";
+}
+
 }  // namespace ndcomp::testpiece
+

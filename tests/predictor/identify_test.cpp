@@ -11,6 +11,7 @@
 #include <random>
 
 #include "ndcomp/predictor/simulate.hpp"
+#include "ndcomp/testpiece/testpiece.hpp"
 #include "machine_logs.hpp"
 #include "test_support.hpp"
 
@@ -72,45 +73,59 @@ std::vector<kin::TraceSample> run(const std::string& text, const kin::Machine& m
   return out;
 }
 
-TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
-  const kin::Machine truth = truth_machine();
+/// identify from `log` (of `program`, run on truth_machine()) starting at the ab-table: every
+/// axis converged to the noise, each value it claims to know within 2 % of the truth, every value
+/// within four sigma of it.
+void expect_identified(const std::string& program, const kin::Trace& log) {
   const kin::Machine start = *kin::load_machine("ab-table").machine;
-  for (const int seed : {1, 2}) {
-    const std::string program = fmt::format("excitation {}", seed);
-    const kin::Trace log = test::noisy_log(run(test::excitation(seed), truth), static_cast<std::uint64_t>(seed));
-    auto id = identify(start, log);
-    ASSERT_TRUE(id) << id.error();
-    ASSERT_EQ(id->axes.size(), 5u);
-    for (const AxisFit& a : id->axes) {
-      const char axis = kin::kAxisLetters[a.axis];
-      EXPECT_LE(a.rms, a.rms_start) << program << " " << axis;  // never a fit worse than the file's values
-      EXPECT_TRUE(a.converged) << program << " " << axis << ": " << a.termination;
-      // The residual is the noise: 1 um, or 1e-5 rad.
-      EXPECT_NEAR(a.rms, kin::is_rotary(a.axis) ? 1e-5 : 1e-3, kin::is_rotary(a.axis) ? 1e-6 : 1e-4)
-          << program << " " << axis;
-      for (const FittedValue& v : a.values) {
-        const double want = truth_values().at(axis).at(v.key);
-        const double error = (v.value - want) / want;
-        fmt::print("[ identify ] {:<12} {} {:<25} truth {:>9.5g} fit {:>11.6g} error {:+7.3f} % sigma {:7.3f} %{}\n",
-                   program, axis, v.key, want, v.value, 100 * error, 100 * v.sigma / std::fabs(v.value),
-                   v.well_determined() ? "" : "  poorly determined");
-        // What the fit claims to know it must know: within 2 % where three sigma are; and
-        // every value within four sigma of the truth (the uncertainty is honest).
-        if (v.well_determined()) {
-          EXPECT_LT(std::fabs(error), 0.02) << program << " " << axis << " " << v.key;
-        }
-        EXPECT_LT(std::fabs(v.value - want), 4 * v.sigma) << program << " " << axis << " " << v.key;
-        // The position loop, and the load and friction of the rotary axes, are always determined
-        // by such logs. (The ball-screw axes' load is not: the motor and screw make 80 % of the
-        // inertia the motor sees; nor, just, their Coulomb friction.)
-        const bool expected = v.key == "position_gain" || v.key == "velocity_feedforward" ||
-                              kin::is_rotary(a.axis);
-        if (expected) {
-          EXPECT_TRUE(v.well_determined()) << program << " " << axis << " " << v.key;
-        }
+  auto id = identify(start, log);
+  ASSERT_TRUE(id) << id.error();
+  ASSERT_EQ(id->axes.size(), 5u);
+  for (const AxisFit& a : id->axes) {
+    const char axis = kin::kAxisLetters[a.axis];
+    EXPECT_LE(a.rms, a.rms_start) << program << " " << axis;  // never a fit worse than the file's values
+    EXPECT_TRUE(a.converged) << program << " " << axis << ": " << a.termination;
+    // The residual is the noise: 1 um, or 1e-5 rad.
+    EXPECT_NEAR(a.rms, kin::is_rotary(a.axis) ? 1e-5 : 1e-3, kin::is_rotary(a.axis) ? 1e-6 : 1e-4)
+        << program << " " << axis;
+    for (const FittedValue& v : a.values) {
+      const double want = truth_values().at(axis).at(v.key);
+      const double error = (v.value - want) / want;
+      fmt::print("[ identify ] {:<12} {} {:<25} truth {:>9.5g} fit {:>11.6g} error {:+7.3f} % sigma {:7.3f} %{}\n",
+                 program, axis, v.key, want, v.value, 100 * error, 100 * v.sigma / std::fabs(v.value),
+                 v.well_determined() ? "" : "  poorly determined");
+      // What the fit claims to know it must know: within 2 % where three sigma are; and
+      // every value within four sigma of the truth (the uncertainty is honest).
+      if (v.well_determined()) {
+        EXPECT_LT(std::fabs(error), 0.02) << program << " " << axis << " " << v.key;
+      }
+      EXPECT_LT(std::fabs(v.value - want), 4 * v.sigma) << program << " " << axis << " " << v.key;
+      // The position loop, and the load and friction of the rotary axes, are always determined
+      // by such logs. (The ball-screw axes' load is not: the motor and screw make 80 % of the
+      // inertia the motor sees; nor, just, their Coulomb friction.)
+      const bool expected = v.key == "position_gain" || v.key == "velocity_feedforward" || kin::is_rotary(a.axis);
+      if (expected) {
+        EXPECT_TRUE(v.well_determined()) << program << " " << axis << " " << v.key;
       }
     }
   }
+}
+
+TEST(Identify, RecoversKnownParametersFromNoisyLogs) {
+  const kin::Machine truth = truth_machine();
+  for (const int seed : {1, 2}) {
+    expect_identified(fmt::format("excitation {}", seed),
+                      test::noisy_log(run(test::excitation(seed), truth), static_cast<std::uint64_t>(seed)));
+  }
+}
+
+TEST(Identify, RecoversKnownParametersFromTheExcitationTestPiece) {
+  // `ndcomp testpiece excitation` for the ab-table (the model the fit starts from), run on the
+  // truth: as good a log as the hand-written programs above.
+  const kin::Machine start = *kin::load_machine("ab-table").machine;
+  const auto text = testpiece::excitation(start, {});
+  ASSERT_TRUE(text) << text.error();
+  expect_identified("testpiece", test::noisy_log(run(*text, truth_machine()), 3));
 }
 
 TEST(Identify, AFitCutShortSaysSo) {

@@ -303,6 +303,26 @@ TEST_F(Cli, CompensateRefusesALogThatIsNotOfTheProgramWithNothingWritten) {
   EXPECT_FALSE(fs::exists(path("x.nc")));
 }
 
+TEST_F(Cli, TestpieceExcitationRunsAtLeastTheDurationAskedFor) {
+  // Whole cycles, each as long as the model runs it: at least 100 s, less than a cycle more.
+  RunResult r = ndcomp(fmt::format("testpiece excitation -m head-table --duration 100 -o '{}'", path("e.nc")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string text = test::slurp(path("e.nc"));
+  const std::size_t at = text.find(" cycles of ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const double cycle_s = std::stod(text.substr(at + 11));
+  ASSERT_EQ(ndcomp(fmt::format("simulate '{}' -m head-table -q -o '{}'", path("e.nc"), path("t.csv"))).code, 0);
+  const std::string trace = test::slurp(path("t.csv"));
+  const std::size_t last = trace.rfind('\n', trace.size() - 2);
+  const double duration = std::stod(trace.substr(last + 1));
+  EXPECT_GE(duration, 100.0);
+  EXPECT_LT(duration, 100.0 + cycle_s);
+  r = ndcomp(fmt::format("testpiece excitation --write-ideal '{}' -o '{}'", path("c.csv"), path("x.nc")));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("an excitation program has no design"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("x.nc")));
+}
+
 TEST_F(Cli, OutputThroughALinkReplacesTheFileItNamesNeverTheLink) {
   write("real.nc", "old\n");
   fs::create_symlink("real.nc", path("link.nc"));

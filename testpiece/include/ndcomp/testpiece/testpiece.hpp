@@ -65,6 +65,21 @@ Expected<std::string> program(const TestPiece& piece,
 /// `chord_tolerance_mm`, the retract.
 std::vector<kin::ToolPose> design_path(const TestPiece& piece, double clearance_mm, double chord_tolerance_mm);
 
+/// The identification program of a machine (`ndcomp testpiece excitation`, for `identify`):
+/// every axis it has, one at a time, back and forth about a centre at 20 %, 50 % and 100 % of
+/// the axis' velocity limit, each sweep ended by a short reversal (5 % of the stroke: the
+/// friction and backlash at a standstill), then all axes together; `cycles` times. The stroke
+/// is 40 mm (30 deg) each way, less where the limits are narrower (40 % of the half range) or
+/// the axis slow (3 s at its slowest feed); the centre 0 where the stroke fits about it, else
+/// the middle of the range. Machine coordinates (no work offset, no tool length), G94, mm and
+/// deg. Fails for a machine without axes or cycles < 1.
+struct ExcitationOptions {
+  int cycles = 1;
+  double cycle_s = 0;        ///< one cycle's motion time, for the header comment (0: not said)
+  std::string tool_version;  ///< for the header comment
+};
+Expected<std::string> excitation(const kin::Machine& machine, const ExcitationOptions& options);
+
 /// Decimals of the emitted words: 1e-7 mm and 1e-8 deg keep the rounding of the program below
 /// 1e-6 mm at the tool tip and 1e-9 rad in the tool axis (two rotary words at 1e-7 deg could
 /// add up to 1.2e-9 rad), so that the test piece adds no error of its own to the study.
