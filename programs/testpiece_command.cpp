@@ -1,4 +1,4 @@
-// `ndcomp testpiece`: the S-path and butterfly test programs of the paper.
+// `ndcomp testpiece`: the S-path and butterfly test programs of the paper, and a machine's identification program.
 #include <fmt/format.h>
 
 #include <cmath>

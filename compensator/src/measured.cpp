@@ -13,13 +13,20 @@
 namespace ndcomp::comp {
 namespace {
 
+/// The median of `values` (reordered), the upper one of an even count; 0 of none.
+double median_of(std::vector<double>& values) {
+  if (values.empty()) return 0;
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
 /// Rows evenly spaced at one of the machine's periods: that period, or why not.
 Expected<double> log_period(const kin::Trace& log, const kin::Machine& m, double tolerance) {
   std::vector<double> steps;
   for (std::size_t r = 1; r < log.size(); ++r) steps.push_back(log.t[r] - log.t[r - 1]);
   std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  const double period = sorted[sorted.size() / 2];
+  const double period = median_of(sorted);
   for (std::size_t k = 0; k < steps.size(); ++k) {
     if (std::fabs(steps[k] - period) > tolerance * period) {
       return Error{fmt::format("{}:{}: error: the log's rows are not evenly spaced: t {:.6g} -> {:.6g} s is {:.6g} s where "
@@ -178,9 +185,7 @@ double noise_of(const std::vector<est::Vec3>& positions) {
     const est::Vec3 d = positions[i] - 2 * positions[i - 1] + positions[i - 2];
     for (int k = 0; k < 3; ++k) sizes.push_back(std::fabs(d[k]));
   }
-  if (sizes.empty()) return 0;
-  std::nth_element(sizes.begin(), sizes.begin() + static_cast<std::ptrdiff_t>(sizes.size() / 2), sizes.end());
-  return sizes[sizes.size() / 2] / (0.6744897501960817 * std::sqrt(6.0));
+  return median_of(sizes) / (0.6744897501960817 * std::sqrt(6.0));
 }
 
 double lag_of(const std::vector<est::Vec3>& earlier, const std::vector<est::Vec3>& later, double period_s, double max_s) {
@@ -190,8 +195,7 @@ double lag_of(const std::vector<est::Vec3>& earlier, const std::vector<est::Vec3
   std::vector<double> steps;
   for (std::size_t i = 1; i < n; ++i) steps.push_back((earlier[i] - earlier[i - 1]).norm());
   std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  const double jump = std::max(0.01, 10 * sorted[sorted.size() / 2]);
+  const double jump = std::max(0.01, 10 * median_of(sorted));
   std::vector<std::size_t> stretch(n, 0);  // the stretch each sample is in
   for (std::size_t i = 1; i < n; ++i) stretch[i] = stretch[i - 1] + (steps[i - 1] > jump ? 1 : 0);
   const auto most = std::min<std::size_t>(static_cast<std::size_t>(max_s / period_s) + 1, n - 2);
@@ -225,8 +229,11 @@ Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m,
   if (!period) return Error{period.error()};
   out.period_s = *period;
   out.duration_s = log.t.back() - log.t.front();
-  auto path = ideal_path(program, tp, m);
-  if (!path) return Error{path.error()};
+  auto moves = pred::build_path(program, tp, m);
+  if (!moves) return Error{moves.error()};
+  const pred::ProgrammedPath programmed = pred::programmed_path(m, *moves);
+  if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
+  const est::IdealPath path = ideal_path(programmed);
   auto command = kin::trace_poses(log, m, true);
   if (!command) return Error{command.error()};
   auto actual = kin::trace_poses(log, m, false);
@@ -235,51 +242,38 @@ Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m,
   // The feed rows: by the log's own columns, where it says which block each row is of; else
   // by walking its command along the program's moves.
   const bool marked = !log.rapid.empty() || !log.block.empty();
-  std::vector<std::size_t> rows;
-  if (marked) {
-    std::vector<std::uint32_t> rapid_lines;
-    for (const nc::Move& mv : tp.moves) {
-      if (mv.kind == nc::MoveKind::kRapid) rapid_lines.push_back(program.blocks[mv.block].line);
-    }
-    std::sort(rapid_lines.begin(), rapid_lines.end());
-    rows = kin::feed_rows(log, rapid_lines);
-  } else {
-    auto moves = pred::build_path(program, tp, m);
-    if (!moves) return Error{moves.error()};
-    rows = walked_feed_rows(legs_of(m, *moves, pred::programmed_path(m, *moves)), command->tips, check.path_tolerance_mm);
-  }
+  out.feed_rows = marked ? kin::feed_rows(log, programmed.rapid_lines)
+                         : walked_feed_rows(legs_of(m, *moves, programmed), command->tips, check.path_tolerance_mm);
   std::vector<est::PathPosition> places;
-  std::vector<std::size_t> feed;
   double largest_step = 0;
-  for (const std::size_t r : rows) {
-    const est::Foot foot = path->foot(command->tips[r]);
+  for (std::size_t k = 0; k < out.feed_rows.size(); ++k) {
+    const std::size_t r = out.feed_rows[k];
+    const est::Foot foot = path.foot(command->tips[r]);
     if (foot.distance > check.path_tolerance_mm) {
       return Error{fmt::format("{}:{}: error: at t {} s the log's command tool tip is {:.6f} mm from the path of {} (at "
                                "most {} mm): a log of another program?",
                                log.file, log.rows[r], log.t[r], foot.distance, program.file, check.path_tolerance_mm)};
     }
     out.command_offset_mm = std::max(out.command_offset_mm, foot.distance);
-    if (!feed.empty() && feed.back() + 1 == r) {
-      largest_step = std::max(largest_step, (command->tips[r] - command->tips[feed.back()]).norm());
+    if (k > 0 && out.feed_rows[k - 1] + 1 == r) {
+      largest_step = std::max(largest_step, (command->tips[r] - command->tips[r - 1]).norm());
     }
-    places.push_back(path->position(foot));
-    feed.push_back(r);
+    places.push_back(path.position(foot));
   }
   // Passed: bins no shorter than the command moves between two rows.
-  out.coverage = coverage_of(*path, places, std::max(0.5, 2 * largest_step));
+  out.coverage = coverage_of(path, places, std::max(0.5, 2 * largest_step));
   if (out.coverage < check.min_coverage) {
     return Error{fmt::format("{}: error: the log's command passes {:.1f} % of the feed path of {} (at least {:.1f} % "
                              "within {} mm): a log of another program?",
                              log.file, 100 * out.coverage, program.file, 100 * check.min_coverage,
                              check.path_tolerance_mm)};
   }
-  out.feed_rows = feed;
-  for (const std::size_t r : feed) {
+  for (const std::size_t r : out.feed_rows) {
     out.samples.command.push_back(command->tips[r]);
     out.samples.actual.push_back(actual->tips[r]);
     out.samples.actual_axis.push_back(actual->axes[r]);
   }
-  if (auto moves = est::require_motion(out.samples, log.file); !moves) return Error{moves.error()};
+  if (auto motion = est::require_motion(out.samples, log.file); !motion) return Error{motion.error()};
   out.noise_mm = noise_of(out.samples.actual);
   // Over the feed rows, as the model's prediction is measured (compensate_measured).
   out.lag_s = lag_of(out.samples.command, out.samples.actual, out.period_s, check.max_lag_s + out.period_s);

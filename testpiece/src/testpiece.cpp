@@ -201,7 +201,8 @@ constexpr std::array<double, 3> kFeedShares{0.2, 0.5, 1.0};
 /// One axis' part of the excitation: its centre and stroke, in file units (mm, deg).
 struct Stroke {
   int axis = 0;
-  double centre = 0, amplitude = 0, velocity = 0, acceleration = 0;  ///< per min for the velocity
+  double centre = 0, amplitude = 0;
+  double velocity = 0;  ///< limit, per min
 };
 
 Stroke stroke_of(const kin::Machine& m, int a) {
@@ -211,7 +212,6 @@ Stroke stroke_of(const kin::Machine& m, int a) {
   Stroke s;
   s.axis = a;
   s.velocity = l.velocity * unit * 60;
-  s.acceleration = l.acceleration * unit;
   // No sweep longer than about 3 s at its slowest feed (a slow machine's excitation would
   // otherwise take minutes per cycle: 286 s on the 20 mm/s xyzac-trt).
   s.amplitude = std::min(rotary ? 30.0 : 40.0, kFeedShares[0] * l.velocity * unit * 3);

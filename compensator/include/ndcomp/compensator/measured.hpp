@@ -50,7 +50,7 @@ struct MeasuredRun {
 
 /// The feed rows of `log` (a log of `program` run on `m`: `t` and every axis' `_cmd` and
 /// `_act`; tool-tip columns optional): by its `rapid` or `block` column where it has one, else
-/// the rows whose command tool tip lies within the tolerance of the program's feed path. Fails
+/// by walking its command along the program's moves in order (rapids included). Fails
 /// with `file:line: error: ...` where the log is not of this program on this machine: rows not
 /// evenly spaced, a period that is neither the machine's interpolation nor its servo period, a
 /// feed row's command beyond the tolerance from the program's path, a command that passes less
