@@ -147,13 +147,10 @@ std::size_t term_above(const std::vector<NormTerm>& terms, const std::vector<std
   return worst;
 }
 
-/// Newton's method on the optimality conditions with the terms `active` held at the maximum:
-/// |a_j + B_j y| = t, sum lambda_j B_j^T n_j = 0, sum lambda_j = 1 (n_j the unit residual). It
-/// converges in a few steps once the barrier has found the active terms; the result stands only
-/// if every multiplier is >= 0 and no other term exceeds t (then it is the optimum, and its
-/// multipliers give the bound).
-bool polish(const std::vector<NormTerm>& terms, std::vector<std::size_t> active, std::vector<double> weights,
-            double radius, NormMinimax& out) {
+}  // namespace
+
+bool solve_on_active_set(const std::vector<NormTerm>& terms, std::vector<std::size_t> active,
+                         std::vector<double> weights, double radius, NormMinimax& out) {
   constexpr Eigen::Index kMost = 7;  // active terms: at most n + 1 at a vertex of the problem
   using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMost + 7, 1>;
   using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMost + 7, kMost + 7>;
@@ -257,6 +254,8 @@ bool polish(const std::vector<NormTerm>& terms, std::vector<std::size_t> active,
   return false;
 }
 
+namespace {
+
 /// The terms the barrier's dual at z weighs (sigma_j = 2 t / (s w_j) above 1 % of the largest),
 /// with their weights: the active terms' guess.
 void weighted_terms(const std::vector<NormTerm>& terms, const Point& z, double s, std::vector<std::size_t>& active,
@@ -303,7 +302,9 @@ NormMinimax minimize_in_full(const std::vector<NormTerm>& terms, const NormMinim
   if (start != nullptr && !start->active.empty() &&
       std::all_of(start->active.begin(), start->active.end(), [&](std::size_t j) { return j < terms.size(); })) {
     NormMinimax polished = out;
-    if (polish(terms, start->active, start->multipliers, options.radius, polished) && polished.gap() <= options.gap) {
+    if (solve_on_active_set(terms, start->active, start->multipliers, options.radius, polished) &&
+        polished.gap() <= options.gap) {
+      polished.termination = NormMinimaxTermination::kActiveSet;
       return polished;
     }
   }
@@ -350,11 +351,15 @@ NormMinimax minimize_in_full(const std::vector<NormTerm>& terms, const NormMinim
       NormMinimax polished = out;
       polished.y = y;
       polished.value = value;
-      if (polish(terms, active, weights, options.radius, polished) && polished.gap() <= options.gap) return polished;
+      if (solve_on_active_set(terms, active, weights, options.radius, polished) && polished.gap() <= options.gap) {
+        polished.termination = NormMinimaxTermination::kActiveSet;
+        return polished;
+      }
     }
     s *= options.barrier_growth;
   }
   weighted_terms(terms, z, s, out.active, out.multipliers);  // for the next nearby problem
+  out.termination = out.gap() <= options.gap ? NormMinimaxTermination::kGapClosed : NormMinimaxTermination::kOpenGap;
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "ndcomp/estimator/minimax.hpp"
 #include "ndcomp/estimator/norm_minimax.hpp"
 
 namespace ndcomp::est {
@@ -183,7 +184,7 @@ MinimumZone::Block MinimumZone::make_block(std::size_t first, const Pose& refere
   return b;
 }
 
-std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const std::array<double, 6>& x, double z) {
+std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement& x, double z) {
   // d_j(x) <= |M_x c_j - p_j| <= reference_j + |(M_x - M_ref) c_j| for the point c_j a sample's
   // reference distance was taken to, and c_j lies in its block's sphere: so a whole block is
   // settled by one product unless it lies near the zone's edge. A sample of such a block is
@@ -275,79 +276,82 @@ void MinimumZone::refresh_reference() {
   while (blocks_.size() < n) add_block(o);
 }
 
-MinimumZone::Fit MinimumZone::fit(const std::vector<std::size_t>& set, std::array<double, 6> x,
-                                  const NormMinimax* hint) {
-  std::vector<Foot> feet(set.size()), trial(set.size());
-  for (std::size_t k = 0; k < set.size(); ++k) feet[k] = samples_[set[k]].foot;
-  std::vector<Linear> lin(set.size());
-  std::vector<NormTerm> terms(set.size());
-  NormMinimaxOptions model_options;
-  model_options.gap = options_.certificate_mm / 4;
-  Fit out;
-  out.x = x;
-  double radius = 1;  // of the trust region, in the solver's units [mm]
-  // The last solution of each choice at the corners starts the next step's model of it.
-  std::array<NormMinimax, std::size_t{1} << kCornerSamples> last;
-  if (hint != nullptr) last.fill(*hint);
-  for (int step = 0; step < kMaxSteps; ++step) {
+/// The registration of a set of samples as the trust region sees it: at a placement, every
+/// distance linearised with its foot sliding along the path, and the model solved with each
+/// choice at the corners; the samples' feet followed from trial to trial.
+class MinimumZone::Registration final : public MinimaxProblem<Placement> {
+ public:
+  Registration(MinimumZone& zone, const std::vector<std::size_t>& set, const NormMinimax* hint)
+      : zone_(zone), set_(set), feet_(set.size()), trial_(set.size()), lin_(set.size()), terms_(set.size()) {
+    for (std::size_t k = 0; k < set.size(); ++k) feet_[k] = zone.samples_[set[k]].foot;
+    // The last solution of each choice at the corners starts the next step's model of it.
+    if (hint != nullptr) last_.fill(*hint);
+  }
+
+  Model model(const Placement& x, const NormMinimaxOptions& options) override {
     // The linear model at x: each distance |r_j + B_j dx|.
-    const Pose o = pose(out.x.data());
-    out.z = 0;
-    for (std::size_t k = 0; k < set.size(); ++k) {
-      Sample s = samples_[set[k]];
-      s.foot = feet[k];
-      lin[k] = linearise(s, o);
-      feet[k] = s.foot;
-      out.z = std::max(out.z, lin[k].r.norm());
-      terms[k].a = lin[k].r;
-      terms[k].b = lin[k].j;
+    const Pose o = zone_.pose(x.data());
+    Model out;
+    for (std::size_t k = 0; k < set_.size(); ++k) {
+      Sample s = zone_.samples_[set_[k]];
+      s.foot = feet_[k];
+      lin_[k] = zone_.linearise(s, o);
+      feet_[k] = s.foot;
+      out.value = std::max(out.value, lin_[k].r.norm());
+      terms_[k].a = lin_[k].r;
+      terms_[k].b = lin_[k].j;
     }
-    model_options.radius = radius;
     // A sample inside a corner is at the smaller distance of the two pieces: not one convex
     // term. Where the other piece is within reach (the zone's width and four times the step of
     // the model without it), the model is solved with each choice for the (at most kCornerSamples)
     // nearest such samples; the step is the best model's, the bound the least of their bounds.
-    NormMinimax model = minimize_max_norm(terms, model_options, &last[0]);
-    last[0] = model;
-    double bound = model.lower_bound;
-    const std::vector<Alternative> corner = alternatives(set, feet, lin, o, out.z + 4 * model.y.norm());
+    out.step = minimize_max_norm(terms_, options, &last_[0]);
+    last_[0] = out.step;
+    out.lower_bound = out.step.lower_bound;
+    const std::vector<Alternative> corner = zone_.alternatives(set_, feet_, lin_, o, out.value + 4 * out.step.y.norm());
     for (std::size_t choice = 1; choice < (std::size_t{1} << corner.size()); ++choice) {
       for (std::size_t i = 0; i < corner.size(); ++i) {
-        const Linear& l = (choice >> i) & 1 ? corner[i].lin : lin[corner[i].k];
-        terms[corner[i].k].a = l.r;
-        terms[corner[i].k].b = l.j;
+        const Linear& l = (choice >> i) & 1 ? corner[i].lin : lin_[corner[i].k];
+        terms_[corner[i].k].a = l.r;
+        terms_[corner[i].k].b = l.j;
       }
-      NormMinimax solved = minimize_max_norm(terms, model_options, &last[choice]);
-      last[choice] = solved;
-      bound = std::min(bound, solved.lower_bound);
-      if (solved.value < model.value) model = solved;
+      NormMinimax solved = minimize_max_norm(terms_, options, &last_[choice]);
+      last_[choice] = solved;
+      out.lower_bound = std::min(out.lower_bound, solved.lower_bound);
+      if (solved.value < out.step.value) out.step = solved;
     }
-    out.model = model;
-    if (out.z - bound <= options_.certificate_mm) {
-      out.certified = true;
-      break;
-    }
-    // As far along the model's step as the true largest distance falls.
-    const Eigen::Matrix<double, 6, 1> dx = model.y;
-    bool moved = false;
-    double alpha = 1;
-    for (; alpha > 1e-6 && !moved; alpha /= 4) {
-      std::array<double, 6> next = out.x;
-      for (std::size_t i = 0; i < 6; ++i) next[i] += alpha * dx[static_cast<Eigen::Index>(i)];
-      trial = feet;
-      if (const double z = worst(set, pose(next.data()), trial); z < out.z - 0.25 * alpha * (out.z - model.value)) {
-        out.x = next;
-        out.z = z;
-        feet.swap(trial);
-        moved = true;
-      }
-    }
-    if (!moved) break;
-    // The trust region: wider after a full step, else twice the step taken.
-    const double length = alpha * 4 * dx.norm();
-    radius = std::min(kMaxRadius, alpha == 0.25 ? std::max(radius, 2 * length) : std::max(2 * length, 1e-6));
+    return out;
   }
-  for (std::size_t k = 0; k < set.size(); ++k) samples_[set[k]].foot = feet[k];
+
+  double trial(const Placement& x) override {
+    trial_ = feet_;
+    return zone_.worst(set_, zone_.pose(x.data()), trial_);
+  }
+  void accept_trial() override { feet_.swap(trial_); }
+
+  /// The samples keep the feet of the placement held.
+  void keep_feet() const {
+    for (std::size_t k = 0; k < set_.size(); ++k) zone_.samples_[set_[k]].foot = feet_[k];
+  }
+
+ private:
+  MinimumZone& zone_;
+  const std::vector<std::size_t>& set_;
+  std::vector<Foot> feet_, trial_;
+  std::vector<Linear> lin_;
+  std::vector<NormTerm> terms_;
+  std::array<NormMinimax, std::size_t{1} << kCornerSamples> last_;
+};
+
+MinimaxSummary<MinimumZone::Placement> MinimumZone::fit(const std::vector<std::size_t>& set, const Placement& x,
+                                                        const NormMinimax* hint) {
+  Registration registration(*this, set, hint);
+  MinimaxOptions solver;
+  solver.certificate = options_.certificate_mm;
+  solver.max_steps = kMaxSteps;
+  solver.max_radius = kMaxRadius;
+  MinimaxSummary<Placement> out = minimize_max<Placement>(registration, x, solver);
+  registration.keep_feet();
   return out;
 }
 
@@ -395,7 +399,7 @@ double MinimumZone::worst(const std::vector<std::size_t>& set, const Pose& o, st
 
 void MinimumZone::solve(int rounds) {
   std::vector<std::size_t> set = support_;
-  Fit previous;
+  MinimaxSummary<Placement> previous;
   for (int round = 0; round < rounds; ++round) {
     ++resolves_;
     // The last support's multipliers start the model's active terms (the new sample's too).
@@ -408,18 +412,20 @@ void MinimumZone::solve(int rounds) {
     }
     // From the last M; where that cannot be certified (a poor start far from the optimum),
     // from the identity too, and the better of the two.
-    Fit best = fit(set, x_, round == 0 ? &hint : &previous.model);
-    if (!best.certified) {
-      const Fit fresh = fit(set, {}, nullptr);
-      if ((fresh.certified && fresh.z <= best.z + options_.certificate_mm) || fresh.z < best.z) best = fresh;
-      if (!best.certified) ++uncertified_;
+    MinimaxSummary<Placement> best = fit(set, x_, round == 0 ? &hint : &previous.model);
+    if (!best.certified()) {
+      const MinimaxSummary<Placement> fresh = fit(set, Placement::Zero(), nullptr);
+      if ((fresh.certified() && fresh.value <= best.value + options_.certificate_mm) || fresh.value < best.value) {
+        best = fresh;
+      }
+      if (!best.certified()) ++uncertified_;
     }
-    std::vector<std::pair<double, std::size_t>> outside = verify(best.x, best.z);
+    std::vector<std::pair<double, std::size_t>> outside = verify(best.x, best.value);
     x_ = best.x;
     previous = best;
     if (outside.empty()) {
-      xi_ = best.z;
-      if (best.certified) lower_ = std::max(lower_, best.z);
+      xi_ = best.value;
+      if (best.certified()) lower_ = std::max(lower_, best.value);
       // The new support: the samples on the zone's boundary (the largest distances; evaluated
       // once more, from the feet the verification left).
       std::vector<std::pair<double, std::size_t>> active;
@@ -432,7 +438,7 @@ void MinimumZone::solve(int rounds) {
       for (std::size_t i = 0; i < best.model.active.size(); ++i)
         weight[best.model.active[i]] = best.model.multipliers[i];
       for (const auto& [d, k] : active) {
-        if (support_.size() < options_.max_support && d >= best.z - 1e-6 * std::max(1.0, best.z)) {
+        if (support_.size() < options_.max_support && d >= best.value - 1e-6 * std::max(1.0, best.value)) {
           support_.push_back(set[k]);
           support_weights_.push_back(weight[k]);
         }

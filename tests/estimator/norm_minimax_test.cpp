@@ -22,6 +22,12 @@ std::vector<NormTerm> ball_around(const std::vector<Eigen::Vector3d>& points) {
   return terms;
 }
 
+double largest(const std::vector<NormTerm>& terms, const SmallVector& y) {
+  double v = 0;
+  for (const NormTerm& t : terms) v = std::max(v, (t.a + t.b * y).norm());
+  return v;
+}
+
 TEST(NormMinimax, SmallestBallOfATetrahedronIsItsCircumsphere) {
   // A regular tetrahedron of edge 2 sqrt(2), moved off the origin: centre (1, 2, 3), radius sqrt(3).
   const Eigen::Vector3d c(1, 2, 3);
@@ -121,6 +127,90 @@ TEST(NormMinimax, AMixedDirectionNoTermSeesStaysAtZero) {
   EXPECT_NEAR(r.y[0] + r.y[3], 2, 1e-9);
   EXPECT_NEAR(r.y[0] - r.y[3], 0, 1e-9);  // the least y on the line of optima
   EXPECT_LE(r.gap(), 1e-11);
+}
+
+TEST(NormMinimax, SaysHowItEnded) {
+  const std::vector<NormTerm> ball =
+      ball_around({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0, 0), Eigen::Vector3d(1, 0.5, 0)});
+  const NormMinimax cold = minimize_max_norm(ball);
+  EXPECT_LE(cold.gap(), 1e-11);
+  EXPECT_NE(cold.termination, NormMinimaxTermination::kOpenGap);
+  // The same problem about its solution (a warm start's premise: the optimum near y = 0), warm
+  // from it: the active terms alone end it, without a barrier step.
+  const NormMinimax warm = minimize_max_norm(
+      ball_around({Eigen::Vector3d(-2, 0, 0), Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(-1, 0.5, 0)}), {}, &cold);
+  EXPECT_EQ(warm.termination, NormMinimaxTermination::kActiveSet);
+  EXPECT_EQ(warm.newton_steps, 0);
+  EXPECT_NEAR(warm.value, 2, 1e-12);
+  // Two Newton steps cannot close the gap: said so, and the bound still holds.
+  const NormMinimax cut = minimize_max_norm(ball, NormMinimaxOptions{.polish_gap = 0, .max_newton_steps = 2});
+  EXPECT_EQ(cut.termination, NormMinimaxTermination::kOpenGap);
+  EXPECT_GT(cut.gap(), 1e-11);
+  EXPECT_LE(cut.lower_bound, 2 + 1e-15);
+}
+
+TEST(ActiveSet, FromNearTheCentreOfATetrahedronItReachesTheCircumcentre) {
+  const Eigen::Vector3d c(1, 2, 3);
+  const std::vector<NormTerm> terms = ball_around({c + Eigen::Vector3d(1, 1, 1), c + Eigen::Vector3d(1, -1, -1),
+                                                   c + Eigen::Vector3d(-1, 1, -1), c + Eigen::Vector3d(-1, -1, 1)});
+  // A local method: from a point near the centre, the largest norm there as its bound.
+  NormMinimax out;
+  out.y = c + Eigen::Vector3d(0.3, -0.2, 0.1);
+  out.value = largest(terms, out.y);
+  ASSERT_TRUE(solve_on_active_set(terms, {0, 1, 2, 3}, {1, 1, 1, 1}, 100, out));
+  EXPECT_NEAR((out.y - c).norm(), 0, 1e-12);
+  EXPECT_NEAR(out.value, std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(out.lower_bound, std::sqrt(3.0), 1e-12);
+  ASSERT_EQ(out.multipliers.size(), 4U);
+  for (const double m : out.multipliers) EXPECT_NEAR(m, 0.25, 1e-12);  // by symmetry
+}
+
+TEST(ActiveSet, LetsGoOfATermBelowTheMaximumAndTakesInOneAboveIt) {
+  // Points 0 and 4 on x and a third at (2, h): for h < 2 the ball of the two ends holds it
+  // (centre (2, 0), radius 2); for h > 2 all three are on the ball, centre (2, (h^2 - 4) / 2h).
+  auto ball_with = [](double h) {
+    return ball_around({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0, 0), Eigen::Vector3d(2, h, 0)});
+  };
+  auto near_the_optimum = [](const std::vector<NormTerm>& terms) {
+    NormMinimax start;
+    start.y = Eigen::Vector3d(1.9, 0.05, 0);
+    start.value = largest(terms, start.y);
+    return start;
+  };
+  // h = 1.9 with all three held: the third's multiplier turns negative, it is let go.
+  const std::vector<NormTerm> inside = ball_with(1.9);
+  NormMinimax dropped = near_the_optimum(inside);
+  ASSERT_TRUE(solve_on_active_set(inside, {0, 1, 2}, {0.4, 0.4, 0.2}, 100, dropped));
+  EXPECT_NEAR((dropped.y - Eigen::Vector3d(2, 0, 0)).norm(), 0, 1e-12);
+  EXPECT_NEAR(dropped.lower_bound, 2, 1e-12);
+  EXPECT_EQ(dropped.active, (std::vector<std::size_t>{0, 1}));
+  // h = 2.1 with the two ends held: the third rises above them and is taken in.
+  const std::vector<NormTerm> above = ball_with(2.1);
+  NormMinimax taken = near_the_optimum(above);
+  ASSERT_TRUE(solve_on_active_set(above, {0, 1}, {0.5, 0.5}, 100, taken));
+  const double y = (2.1 * 2.1 - 4) / (2 * 2.1);
+  EXPECT_NEAR((taken.y - Eigen::Vector3d(2, y, 0)).norm(), 0, 1e-12);
+  EXPECT_NEAR(taken.value, std::sqrt(4 + y * y), 1e-12);
+  EXPECT_EQ(taken.active.size(), 3U);
+}
+
+TEST(ActiveSet, FailsWithoutTouchingTheResultWhereItCannotEndInAnOptimum) {
+  const std::vector<NormTerm> terms =
+      ball_around({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0, 0), Eigen::Vector3d(1, 0.5, 0)});
+  NormMinimax start;
+  start.y = Eigen::Vector3d(1.9, 0.05, 0);
+  start.value = largest(terms, start.y);
+  // The optimum (2, 0, 0) lies outside a radius of 1.95.
+  NormMinimax bounded = start;
+  EXPECT_FALSE(solve_on_active_set(terms, {0, 1}, {0.5, 0.5}, 1.95, bounded));
+  EXPECT_EQ(bounded.y, start.y);
+  EXPECT_EQ(bounded.value, start.value);
+  // A local method: one term held alone has no stationary point (its gradient never vanishes),
+  // and the method does not search for the set (the barrier of minimize_max_norm does).
+  NormMinimax alone = start;
+  EXPECT_FALSE(solve_on_active_set(terms, {0}, {1}, 100, alone));
+  EXPECT_EQ(alone.y, start.y);
+  EXPECT_TRUE(alone.active.empty());
 }
 
 }  // namespace

@@ -37,6 +37,13 @@ struct NormMinimaxOptions {
   int max_newton_steps = 600;  ///< in all (not seen reached on the registrations)
 };
 
+/// How minimize_max_norm ended.
+enum class NormMinimaxTermination {
+  kGapClosed,  ///< the barrier brought value and bound within options.gap (or nothing to solve)
+  kActiveSet,  ///< Newton on the active terms ended it exactly (solve_on_active_set)
+  kOpenGap,    ///< the step limit, or rounding at the cone's edge, ended it with the gap open
+};
+
 struct NormMinimax {
   SmallVector y;
   double value = 0;  ///< max_j |a_j + B_j y| at y
@@ -44,12 +51,25 @@ struct NormMinimax {
   /// sum B_j^T v_j = 0 (a dual feasible point).
   double lower_bound = 0;
   int newton_steps = 0;
+  NormMinimaxTermination termination = NormMinimaxTermination::kGapClosed;
   /// The terms at the maximum and their multipliers (empty where the barrier ended it): a
   /// nearby problem starts from them.
   std::vector<std::size_t> active;
   std::vector<double> multipliers;
   [[nodiscard]] double gap() const { return value - lower_bound; }
 };
+
+/// Newton's method on the optimality conditions with the terms `active` held at the maximum
+/// (|a_j + B_j y| = t, sum lambda_j B_j^T n_j = 0, sum lambda_j = 1; n_j the unit residual),
+/// from out.y and out.value with these multipliers: an active-set method, a term whose
+/// multiplier turns negative let go, a term that rises above the held ones taken in. True where
+/// it converged to a point no other term exceeds, inside the radius, with multipliers >= 0: the
+/// optimum; out then holds it if it is lower, its bound, its active terms and their multipliers.
+/// False, and out as it was, otherwise. A local method: it starts near the optimum with the
+/// active terms or nearly (minimize_max_norm calls it once its barrier has found them, or with
+/// a nearby problem's); it does not search for the set.
+bool solve_on_active_set(const std::vector<NormTerm>& terms, std::vector<std::size_t> active,
+                         std::vector<double> multipliers, double radius, NormMinimax& out);
 
 /// Every term's B has the same number of columns, at most 6. `start`: the solution of a nearby problem
 /// with the same terms (its active terms are tried first, by Newton steps alone).

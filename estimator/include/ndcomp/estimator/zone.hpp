@@ -7,15 +7,14 @@
 /// bounded at once, then each sample by its last foot, so that few exact foot computations are
 /// needed).
 ///
-/// Each solution is a sequence of convex steps: at the present M, every distance is linearised
-/// with its foot sliding along the path (|r_j + B_j dx|, exact for translations along a chord),
-/// the largest of those norms is minimised exactly (norm_minimax.hpp), and the step is taken
-/// as far as the true largest distance falls. It stops where the model proves that no step
-/// lowers the zone by more than `certificate_mm` (its dual bound): the registration is then
-/// optimal to first order. The distances are convex in M only up to the path's curvature, its
-/// corners and the rotations' second order, so this is not a proof of the global minimum (README:
-/// where xi still falls). A solution from the previous M that cannot be certified is solved
-/// again from the identity.
+/// Each solution is the trust-region solver of minimax.hpp on the registration: at the present
+/// M, every distance is linearised with its foot sliding along the path (|r_j + B_j dx|, exact
+/// for translations along a chord), the largest of those norms is minimised exactly
+/// (norm_minimax.hpp), and the step is taken as far as the true largest distance falls. It
+/// stops where the model proves that no step lowers the zone by more than `certificate_mm` (its
+/// dual bound): the registration is then optimal to first order. The distances are convex in M only up to the path's
+/// curvature, its corners and the rotations' second order, so this is not a proof of the global minimum (README: where
+/// xi still falls). A solution from the previous M that cannot be certified is solved again from the identity.
 ///
 /// Where the samples leave a motion undetermined (a straight stretch turns about itself and
 /// slides along itself; an arc turns about its axis), no distance changes with it to first
@@ -37,6 +36,7 @@
 #include <vector>
 
 #include "ndcomp/estimator/ideal_path.hpp"
+#include "ndcomp/estimator/minimax.hpp"
 #include "ndcomp/estimator/norm_minimax.hpp"
 
 namespace ndcomp::est {
@@ -110,13 +110,6 @@ class MinimumZone {
     Vec3 r = Vec3::Zero();
     Eigen::Matrix<double, 3, 6> j = Eigen::Matrix<double, 3, 6>::Zero();
   };
-  /// A solution over a set of samples.
-  struct Fit {
-    std::array<double, 6> x{};
-    double z = 0;  ///< the set's largest distance under x
-    bool certified = false;
-    NormMinimax model;  ///< the last linear model's solution (positions in the set)
-  };
   /// A sample's point in the ideal path's frame under o (o^-1 p).
   [[nodiscard]] Vec3 in_path_frame(const Vec3& p, const Pose& o) const;
   /// The ideal point paired with s (its foot updated: the nearest point of the whole path).
@@ -138,8 +131,12 @@ class MinimumZone {
   static constexpr double kMaxRadius = 1;  ///< of the steps' trust region [mm in the solver's units]
   double push(const Vec3& actual);         ///< stores a sample; its distance under the current M
   void solve(int rounds);
-  /// The minimum zone of the set's samples, from x (their feet updated).
-  Fit fit(const std::vector<std::size_t>& set, std::array<double, 6> x, const NormMinimax* hint);
+  /// M as the solver's vector: rotations (times scale_) about the path's centre, then T.
+  using Placement = Eigen::Matrix<double, 6, 1>;
+  class Registration;  ///< the problem minimize_max solves (minimax.hpp)
+  /// The minimum zone of the set's samples, from x (their feet updated); the model's terms are
+  /// the set's positions.
+  MinimaxSummary<Placement> fit(const std::vector<std::size_t>& set, const Placement& x, const NormMinimax* hint);
   /// The largest distance of the set's samples under o, from the feet `feet` (updated).
   double worst(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
   [[nodiscard]] RigidTransform from(const double* x) const;
@@ -160,7 +157,7 @@ class MinimumZone {
   [[nodiscard]] Block make_group(std::size_t first) const;
   void add_block(const Pose& reference);  ///< of the last kBlock samples, and its group when full
   /// The samples outside the zone z under x, with their distances.
-  std::vector<std::pair<double, std::size_t>> verify(const std::array<double, 6>& x, double z);
+  std::vector<std::pair<double, std::size_t>> verify(const Placement& x, double z);
   /// Takes the current M as the reference: every bound anew.
   void refresh_reference();
 
@@ -175,11 +172,11 @@ class MinimumZone {
   /// distance when it came): they join the next re-solve's set.
   std::vector<std::size_t> taken_;
   static constexpr std::size_t kTakenKept = 4;
-  std::array<double, 6> x_{};            ///< current M: rotations (times scale_) about the path's centre, T
-  std::array<double, 6> reference_x_{};  ///< the M of the reference distances
-  std::vector<Block> blocks_;            ///< of samples 0 .. kBlock * blocks_.size() - 1
-  std::vector<Block> groups_;            ///< of blocks 0 .. kBlock * groups_.size() - 1
-  std::size_t checked_ = 0;              ///< samples the last verification bounded one by one
+  Placement x_ = Placement::Zero();            ///< current M
+  Placement reference_x_ = Placement::Zero();  ///< the M of the reference distances
+  std::vector<Block> blocks_;                  ///< of samples 0 .. kBlock * blocks_.size() - 1
+  std::vector<Block> groups_;                  ///< of blocks 0 .. kBlock * groups_.size() - 1
+  std::size_t checked_ = 0;                    ///< samples the last verification bounded one by one
   double xi_ = 0;
   double lower_ = 0;
   std::size_t resolves_ = 0;
