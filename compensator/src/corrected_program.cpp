@@ -9,13 +9,6 @@
 #include "ndcomp/predictor/interpolator.hpp"
 
 namespace ndcomp::comp {
-namespace {
-
-emit::WordModes word_modes(const nc::Move& mv) {
-  return {(mv.flags & nc::kInch) != 0, (mv.flags & nc::kIncremental) != 0};
-}
-
-}  // namespace
 
 CorrectedProgram::CorrectedProgram(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                    const CompensateOptions& options)
@@ -91,7 +84,7 @@ Expected<nc::Toolpath> CorrectedProgram::toolpath(const std::vector<Node>& nodes
       for (int a = 0; a < kin::kAxisCount; ++a) {
         if (!moved || !written_axis(tp_, nodes[k], a)) continue;
         double& v = mv.end[static_cast<std::size_t>(a)];
-        v = emit::written_target(a, v, start[static_cast<std::size_t>(a)], word_modes(mv),
+        v = emit::written_target(mv, a, v, start[static_cast<std::size_t>(a)],
                                  styles_.in_block(mv.block, kin::kAxisLetters[a]));
       }
       // An M code or the program end after the block stops the motion after its last piece only.
@@ -148,7 +141,7 @@ emit::ProgramEdit CorrectedProgram::words(const nc::Toolpath& corrected, const s
   for (std::size_t i = 0; i < tp_.moves.size(); ++i) {
     const nc::Move& mv = tp_.moves[i];
     const nc::Block& block = program_.blocks[mv.block];
-    const emit::WordModes modes = word_modes(mv);
+    const bool incremental = (mv.flags & nc::kIncremental) != 0;
     const nc::AxisVector& programmed_start = i > 0 ? tp_.moves[i - 1].end : tp_.start;
     const std::size_t first_node = k;
     while (k < nodes.size() && nodes[k].move == i) ++k;
@@ -159,7 +152,7 @@ emit::ProgramEdit CorrectedProgram::words(const nc::Toolpath& corrected, const s
       std::vector<emit::WordValue> values;
       auto word = [&](int a) {
         const auto u = static_cast<std::size_t>(a);
-        values.push_back({kin::kAxisLetters[a], emit::axis_word(a, cm.end[u], start[u], modes)});
+        values.push_back(emit::axis_word(mv, a, cm.end[u], start[u]));
       };
       const Node* n = k > first_node ? &nodes[first_node + piece] : nullptr;
       if (n && n->fraction < 1) {  // inserted: a copy of the block, every axis it writes set
@@ -175,15 +168,14 @@ emit::ProgramEdit CorrectedProgram::words(const nc::Toolpath& corrected, const s
           // where the piece before ends.
           const bool named = program_.find_word(block, kin::kAxisLetters[a]) != nullptr;
           double reaches = mv.end[u];
-          if (!named || modes.incremental) {
+          if (!named || incremental) {
             reaches = piece > 0 ? start[u] + (named ? mv.end[u] - programmed_start[u] : 0.0)
                                 : mv.end[u] + (c > 0 ? start[u] - tp_.moves[i - 1].end[u] : 0.0);
           }
           if (std::fabs(cm.end[u] - reaches) > kSame) word(a);
         }
       }
-      if (pieces > 1 && mv.feed_mode == nc::FeedMode::kInverseTime)
-        values.push_back({'F', emit::inverse_time_word(cm.feed)});
+      if (pieces > 1 && mv.feed_mode == nc::FeedMode::kInverseTime) values.push_back(emit::inverse_time_word(cm.feed));
       if (values.empty()) continue;
       if (n && n->fraction < 1) {
         edit.insert_after(mv.block - 1, mv.block, values);

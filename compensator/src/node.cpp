@@ -1,9 +1,8 @@
 #include "node.hpp"
 
 #include <algorithm>
-#include <iterator>
-#include <string_view>
 
+#include "ndcomp/emitter/emitter.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/predictor/interpolator.hpp"
 
@@ -11,22 +10,6 @@ namespace ndcomp::comp {
 namespace {
 
 constexpr std::size_t kNoMove = static_cast<std::size_t>(-1);
-
-/// Whether a copy of the block before it moves the tool and does nothing else: only axis words,
-/// F, and G codes of motion, plane, units, feed and distance mode, work offset and path
-/// control without a P (an inserted point is written as a copy of its block: an M, S, T, a
-/// dwell or an offset change would be done twice).
-bool repeatable(const nc::Program& program, const nc::Block& b) {
-  static constexpr double kModalCodes[] = {0, 1, 17, 18, 19, 21, 40, 49, 54, 55, 56, 57, 58, 59, 61, 64, 90, 93, 94};
-  for (const nc::Word* w = program.begin_words(b); w != program.end_words(b); ++w) {
-    if (std::string_view("NXYZABCF").find(w->letter) != std::string_view::npos) continue;
-    if (w->letter != 'G' || !w->is_literal() ||
-        std::find(std::begin(kModalCodes), std::end(kModalCodes), w->value) == std::end(kModalCodes)) {
-      return false;
-    }
-  }
-  return true;
-}
 
 /// Where the words a corrected point at the end of move i writes return to their programmed
 /// values. They carry over to the next move where its block lacks them (a "G01 Y5" after a
@@ -75,21 +58,6 @@ bool written_axis(const nc::Toolpath& tp, const Node& n, int a) {
   return programmed_axis(tp, a) && (a < 3 || n.fraction < 1 || !n.turn.isZero());
 }
 
-std::vector<std::uint8_t> writable_moves(const nc::Program& program, const nc::Toolpath& tp) {
-  std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
-  for (const nc::Move& mv : tp.moves) ++moves_of_block[mv.block];
-  std::vector<std::uint8_t> out(tp.moves.size(), 0);
-  for (std::size_t j = 0; j < tp.moves.size(); ++j) {
-    const nc::Move& mv = tp.moves[j];
-    const nc::Block& b = program.blocks[mv.block];
-    const bool polar = program.find_word(b, '@') || program.find_word(b, '^');
-    const std::uint16_t frame_before = j > 0 ? tp.moves[j - 1].frame : 0;
-    out[j] = moves_of_block[mv.block] == 1 && (mv.kind == nc::MoveKind::kLinear || mv.kind == nc::MoveKind::kRapid) &&
-             !polar && (!(mv.flags & nc::kIncremental) || mv.frame == frame_before);
-  }
-  return out;
-}
-
 NodePlacement::NodePlacement(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                              const pred::Path& path, const pred::ProgrammedPath& programmed,
                              const est::IdealPath& ideal, bool own)
@@ -99,13 +67,13 @@ NodePlacement::NodePlacement(const nc::Program& program, const nc::Toolpath& tp,
       programmed_(programmed),
       ideal_(ideal),
       places_(point_places(ideal, programmed, own)),
-      writable_(writable_moves(program, tp)),
+      writable_(emit::editable_moves(program, tp)),
       splittable_(tp.moves.size(), 0),
       segment_of_(tp.moves.size(), 0) {
   // Blocks of one move only can be split, and only those a copy of which does nothing but move.
   for (std::size_t i = 0; i < tp.moves.size(); ++i) {
     const std::uint32_t b = tp.moves[i].block;
-    splittable_[i] = b > 0 && writable_[i] && repeatable(program, program.blocks[b]);
+    splittable_[i] = b > 0 && writable_[i] && emit::copy_only_moves(program, program.blocks[b]);
   }
   for (std::size_t i = 0; i < path.segments.size(); ++i) segment_of_[path.segments[i].move] = i;
 }

@@ -47,12 +47,6 @@ bool programmed_axis(const nc::Toolpath& tp, int a);
 /// rotary one it names where the node turns the tool axis or splits its move.
 bool written_axis(const nc::Toolpath& tp, const Node& n, int a);
 
-/// Which moves can take words of their own: the one move of its block, a line or a rapid (an
-/// arc's start would leave its circle; a block of several moves has one text for all), not in
-/// polar words (LinuxCNC takes no X or Y beside @ and ^), and under G91 only where it starts at
-/// the end of the move before in the same work frame (its increments count from there).
-std::vector<std::uint8_t> writable_moves(const nc::Program& program, const nc::Toolpath& tp);
-
 /// Where nodes go on one program, and the stretches their corrections are averaged over.
 class NodePlacement {
  public:
@@ -88,7 +82,7 @@ class NodePlacement {
   const pred::ProgrammedPath& programmed_;
   const est::IdealPath& ideal_;
   std::vector<est::PathPosition> places_;  ///< of each programmed point along the ideal path
-  std::vector<std::uint8_t> writable_;     ///< writable_moves()
+  std::vector<std::uint8_t> writable_;     ///< emit::editable_moves()
   std::vector<std::uint8_t> splittable_;   ///< moves whose block may be copied for an inserted point
   std::vector<std::size_t> segment_of_;
 };

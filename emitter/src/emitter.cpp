@@ -6,9 +6,11 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <string_view>
 
+#include "ndcomp/core/axes.hpp"
 #include "ndcomp/core/memory.hpp"
 #include "ndcomp/core/units.hpp"
 
@@ -256,20 +258,49 @@ double file_units_per_internal(int axis, bool inch) {
 }
 }  // namespace
 
-double axis_word(int axis, double target, double start, WordModes modes) {
-  return (modes.incremental ? target - start : target) * file_units_per_internal(axis, modes.inch);
+WordValue axis_word(const nc::Move& move, int axis, double target, double start) {
+  const bool incremental = (move.flags & nc::kIncremental) != 0;
+  return {axes::kAxisLetters[static_cast<std::size_t>(axis)],
+          (incremental ? target - start : target) * file_units_per_internal(axis, (move.flags & nc::kInch) != 0)};
 }
 
-double written_target(int axis, double target, double start, WordModes modes, const NumberStyle& style) {
-  const double written =
-      written_value(axis_word(axis, target, start, modes), style) / file_units_per_internal(axis, modes.inch);
-  return modes.incremental ? start + written : written;
+double written_target(const nc::Move& move, int axis, double target, double start, const NumberStyle& style) {
+  const double written = written_value(axis_word(move, axis, target, start).value, style) /
+                         file_units_per_internal(axis, (move.flags & nc::kInch) != 0);
+  return (move.flags & nc::kIncremental) != 0 ? start + written : written;
 }
 
-double inverse_time_word(double per_second) { return per_second * units::kSecondsPerMinute; }
+WordValue inverse_time_word(double per_second) { return {'F', per_second * units::kSecondsPerMinute}; }
 
 double written_inverse_time(double per_second, const NumberStyle& style) {
-  return written_value(inverse_time_word(per_second), style) / units::kSecondsPerMinute;
+  return written_value(inverse_time_word(per_second).value, style) / units::kSecondsPerMinute;
+}
+
+std::vector<std::uint8_t> editable_moves(const nc::Program& program, const nc::Toolpath& toolpath) {
+  std::vector<std::uint32_t> moves_of_block(program.blocks.size(), 0);
+  for (const nc::Move& mv : toolpath.moves) ++moves_of_block[mv.block];
+  std::vector<std::uint8_t> out(toolpath.moves.size(), 0);
+  for (std::size_t j = 0; j < toolpath.moves.size(); ++j) {
+    const nc::Move& mv = toolpath.moves[j];
+    const Block& b = program.blocks[mv.block];
+    const bool polar = program.find_word(b, '@') || program.find_word(b, '^');
+    const std::uint16_t frame_before = j > 0 ? toolpath.moves[j - 1].frame : 0;
+    out[j] = moves_of_block[mv.block] == 1 && (mv.kind == nc::MoveKind::kLinear || mv.kind == nc::MoveKind::kRapid) &&
+             !polar && (!(mv.flags & nc::kIncremental) || mv.frame == frame_before);
+  }
+  return out;
+}
+
+bool copy_only_moves(const nc::Program& program, const nc::Block& block) {
+  static constexpr double kModalCodes[] = {0, 1, 17, 18, 19, 21, 40, 49, 54, 55, 56, 57, 58, 59, 61, 64, 90, 93, 94};
+  for (const Word* w = program.begin_words(block); w != program.end_words(block); ++w) {
+    if (std::string_view("NXYZABCF").find(w->letter) != std::string_view::npos) continue;
+    if (w->letter != 'G' || !w->is_literal() ||
+        std::find(std::begin(kModalCodes), std::end(kModalCodes), w->value) == std::end(kModalCodes)) {
+      return false;
+    }
+  }
+  return true;
 }
 
 std::string format_number(double value, const NumberStyle& style) {

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "test_support.hpp"
 
 namespace ndcomp::emit {
@@ -129,6 +132,66 @@ TEST(Emit, EditedProgramReparsesToTheNewValues) {
   ASSERT_TRUE(r.ok());
   EXPECT_DOUBLE_EQ(r.toolpath.moves[1].end[nc::kX], 3.123);
   EXPECT_DOUBLE_EQ(r.toolpath.moves[1].end[nc::kY], 2.5);
+}
+
+TEST(AxisWord, WritesAnInternalValueAsItsBlockReadsIt) {
+  nc::Move mm, inch, incremental, both;
+  inch.flags = nc::kInch;
+  incremental.flags = nc::kIncremental;
+  both.flags = nc::kInch | nc::kIncremental;
+  auto expect_word = [](const WordValue& w, char letter, double value) {
+    EXPECT_EQ(w.letter, letter);
+    EXPECT_NEAR(w.value, value, 1e-12) << letter;
+  };
+  expect_word(axis_word(mm, nc::kX, 25.4, 3), 'X', 25.4);
+  expect_word(axis_word(inch, nc::kX, 25.4, 3), 'X', 1);
+  expect_word(axis_word(incremental, nc::kY, 12, 10), 'Y', 2);
+  expect_word(axis_word(both, nc::kZ, 50.8, 25.4), 'Z', 1);
+  expect_word(axis_word(mm, nc::kA, std::acos(-1.0) / 2, 0), 'A', 90);
+  expect_word(axis_word(inch, nc::kC, -std::acos(-1.0), 0), 'C', -180);  // degrees under G20 too
+  expect_word(axis_word(incremental, nc::kB, 0.5, 0.25), 'B', 0.25 * 180 / std::acos(-1.0));
+  // As the written word takes the axis: rounded to the style's decimals, in the block's units.
+  const NumberStyle four = number_style("X1.0000");
+  EXPECT_NEAR(written_target(inch, nc::kX, 25.40004, 0, four), 25.4, 1e-12);  // 1.0000016 in -> 1.0000
+  EXPECT_NEAR(written_target(incremental, nc::kY, 12.00004, 10, four), 12, 1e-12);
+  EXPECT_NEAR(written_target(mm, nc::kY, 12.00006, 10, four), 12.0001, 1e-12);
+  expect_word(inverse_time_word(0.5), 'F', 30);
+  EXPECT_NEAR(written_inverse_time(0.50001, number_style("F30.0")), 0.5, 1e-12);  // 30.0006 -> 30.0
+}
+
+TEST(EditableMoves, OnlyALineOrRapidThatIsItsBlocksOneMove) {
+  const auto r = test::good(
+      "G21 G90 G17\n"        // 0
+      "G0 X0 Y0 Z5\n"        // 1: rapid
+      "G1 Z-1 F100\n"        // 2: line
+      "G2 X10 Y0 I5 J0\n"    // 3: arc
+      "G0 Z5\n"              // 4
+      "G81 X20 Y0 Z-2 R1\n"  // 5: a canned cycle, several moves
+      "G80\n"
+      "G1 @5 ^90\n"   // 7: polar
+      "G91 G1 X1\n"   // 8: incremental, the frame of the move before
+      "G55 X1\n"      // 9: incremental into another frame
+      "G90 G54 X0\n"  // 10
+      "M30\n");
+  const auto editable = editable_moves(r.parsed.program, r.tp());
+  std::vector<std::uint32_t> editable_blocks, other_blocks;
+  for (std::size_t j = 0; j < r.tp().moves.size(); ++j) {
+    (editable[j] ? editable_blocks : other_blocks).push_back(r.tp().moves[j].block);
+  }
+  EXPECT_EQ(editable_blocks, (std::vector<std::uint32_t>{1, 2, 4, 8, 10}));
+  EXPECT_EQ(other_blocks.front(), 3U);  // the arc, then the cycle's moves, the polar move, G55
+  EXPECT_EQ(std::count(other_blocks.begin(), other_blocks.end(), 5U), 4);  // over, down to R, drill, back to R
+  EXPECT_EQ(std::count(other_blocks.begin(), other_blocks.end(), 7U), 1);
+  EXPECT_EQ(std::count(other_blocks.begin(), other_blocks.end(), 9U), 1);
+}
+
+TEST(CopyOnlyMoves, ABlockWhoseCopyWouldDoMoreThanMoveIsNotCopied) {
+  const auto p = program(
+      "N10 G01 G90 X1 Y2 F100\nG1 X1 M3\nG4 P1\nG1 X1 S1000\nG43 H1 Z5\nG64 P0.01 X1\nG64 X1\nG93 G1 X1 F2\n"
+      "G1 X#1\n");
+  std::vector<bool> copied;
+  for (const nc::Block& b : p.blocks) copied.push_back(copy_only_moves(p, b));
+  EXPECT_EQ(copied, (std::vector<bool>{true, false, false, false, false, false, true, true, true}));
 }
 
 TEST(FormatNumber, Styles) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "ndcomp/parser/program.hpp"
+#include "ndcomp/parser/toolpath.hpp"
 
 namespace ndcomp::emit {
 
@@ -98,25 +99,32 @@ class StyleBook {
 /// `value` as it reads back once written in `style` (rounded to its decimals).
 double written_value(double value, const NumberStyle& style);
 
-/// How a block's axis words read: its units (G20/G21) and distance mode (G90/G91) as the
-/// program runs it.
-struct WordModes {
-  bool inch = false;
-  bool incremental = false;
-};
+/// The word that takes axis `axis` (X Y Z A B C = 0..5) of `move` to `target` [mm | rad, in the
+/// move's work frame] as its block reads it: in inch under G20, degrees for A B C, the increment
+/// from `start` (where the piece before ends) under G91.
+WordValue axis_word(const nc::Move& move, int axis, double target, double start);
 
-/// The value of the word that takes axis `axis` (X Y Z A B C = 0..5) from `start` to `target`
-/// (mm or rad, in the block's work frame) in a block of `modes`: mm or inch, degrees; the target
-/// itself or the increment.
-double axis_word(int axis, double target, double start, WordModes modes);
-
-/// Where that word, written in `style`, takes the axis (mm or rad): `target` rounded as written.
-double written_target(int axis, double target, double start, WordModes modes, const NumberStyle& style);
+/// Where that word, written in `style`, takes the axis [mm | rad]: `target` rounded as written.
+double written_target(const nc::Move& move, int axis, double target, double start, const NumberStyle& style);
 
 /// The F word of an inverse-time (G93) feed of `per_second` blocks per second: per minute.
-double inverse_time_word(double per_second);
+WordValue inverse_time_word(double per_second);
 /// That feed as its word written in `style` gives it [1/s].
 double written_inverse_time(double per_second, const NumberStyle& style);
+
+/// Which moves of the program's toolpath can be given axis words of their own: those whose
+/// block makes that one move and no other (a block run twice, by a subprogram or a loop, or
+/// making several moves, a canned cycle, has one text for all of them), a line or a rapid (an
+/// arc's start would leave its circle), without polar words (LinuxCNC takes no X or Y beside
+/// @ and ^), and under G91 only in the work frame of the move before (its increments count
+/// from that move's end).
+std::vector<std::uint8_t> editable_moves(const nc::Program& program, const nc::Toolpath& toolpath);
+
+/// Whether a copy of the block moves the tool and does nothing else: only axis words, F, and
+/// G codes of motion, plane, units, feed and distance mode, work offset and path control
+/// without a P. An inserted block is written as a copy of the block it comes before: an M, S,
+/// T, a dwell or an offset change would be done twice.
+bool copy_only_moves(const nc::Program& program, const nc::Block& block);
 
 /// The program's text with `edit` applied.
 std::string emit(const nc::Program& program, const ProgramEdit& edit, const EmitOptions& options = {});
