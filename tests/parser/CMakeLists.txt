@@ -2,6 +2,7 @@ ndcomp_test(parser_test
   SOURCES parse_test.cpp resolve_test.cpp arc_test.cpp bad_input_test.cpp corpus_test.cpp
           linuxcnc_oracle_test.cpp oword_test.cpp macro_test.cpp codes_test.cpp
   LIBS ndcomp::parser fmt::fmt)
+target_include_directories(parser_test PRIVATE ${PROJECT_SOURCE_DIR}/parser/src)  # arc_of (arcs.hpp)
 # LinuxCNC's rs274 on every corpus program: a process per program, the acceptance tier; two
 # rs274 side by side crash (SIGBUS), so its tests run one at a time.
 ndcomp_test(rs274_oracle_test ACCEPTANCE LOCK rs274

@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <variant>
 
+#include "arcs.hpp"
 #include "ndcomp/parser/geometry.hpp"
 #include "test_support.hpp"
 
@@ -96,6 +98,89 @@ TEST(Arc, RFullCircleIsRefused) {
 TEST(Arc, CentreOffsetOutsideThePlaneIsRefused) {
   const test::Resolved r = test::run("G0 X10\nG17 G2 X0 Y10 I-10 K1 F100\n");
   EXPECT_NE(r.messages().find("K is not a centre offset in the G17 XY plane"), std::string::npos);
+}
+
+// arc_of alone: the geometry of the words, values worked out by hand.
+detail::ArcWords xy_words(AxisVector start, AxisVector end) {
+  detail::ArcWords w;
+  w.start = start;
+  w.end = end;
+  w.tolerance_mm = 0.002;
+  w.tolerance_rel = 1e-3;
+  return w;
+}
+
+Arc made(const detail::ArcWords& w) {
+  const auto a = detail::arc_of(w);
+  EXPECT_TRUE(std::holds_alternative<Arc>(a)) << std::get<detail::ArcRefusal>(a).message;
+  return std::holds_alternative<Arc>(a) ? std::get<Arc>(a) : Arc{};
+}
+
+TEST(ArcOf, RGivesTheCentreOnTheSideOfItsSignAndDirection) {
+  // From (0, 0) to (8, 0) with |R| 5: half chord 4, the centre 3 off the chord.
+  detail::ArcWords w = xy_words({0, 0, 2}, {8, 0, 7});
+  w.radius = 5;
+  w.clockwise = true;  // G2, the short way: over the top, the centre below
+  Arc a = made(w);
+  EXPECT_NEAR(a.center[0], 4, kTol);
+  EXPECT_NEAR(a.center[1], -3, kTol);
+  EXPECT_NEAR(a.center[2], 2, kTol);  // the normal coordinate: the start's
+  EXPECT_NEAR(a.start_radius_mm, 5, kTol);
+  EXPECT_NEAR(a.end_radius_mm, 5, kTol);
+  w.radius = -5;  // the long way round: the centre above
+  EXPECT_NEAR(made(w).center[1], 3, kTol);
+  w.clockwise = false;  // G3 the long way: below again
+  EXPECT_NEAR(made(w).center[1], -3, kTol);
+}
+
+TEST(ArcOf, CentreWordsAreOffsetsOrUnderG901TheCentre) {
+  detail::ArcWords w = xy_words({1, 1, 0}, {7, 1, 0});
+  w.offset1 = 3;
+  w.offset2 = -4;
+  Arc a = made(w);
+  EXPECT_NEAR(a.center[0], 4, kTol);
+  EXPECT_NEAR(a.center[1], -3, kTol);
+  w.absolute_centre = true;
+  w.offset1 = 4;
+  w.offset2 = -3;
+  a = made(w);
+  EXPECT_NEAR(a.center[0], 4, kTol);
+  EXPECT_NEAR(a.center[1], -3, kTol);
+  // G18: the plane's axes are Z then X (offsets K I); Y, normal to it, stays the start's.
+  w = xy_words({0, 5, 0}, {0, 5, 8});
+  w.plane = Plane::kZX;
+  w.offset1 = 4;   // K
+  w.offset2 = -3;  // I
+  a = made(w);
+  EXPECT_NEAR(a.center[2], 4, kTol);
+  EXPECT_NEAR(a.center[0], -3, kTol);
+  EXPECT_NEAR(a.center[1], 5, kTol);
+}
+
+TEST(ArcOf, SaysWhyTheWordsMakeNoArcAndWhomToBlame) {
+  auto refusal = [](const detail::ArcWords& w) {
+    const auto a = detail::arc_of(w);
+    return std::holds_alternative<detail::ArcRefusal>(a) ? std::get<detail::ArcRefusal>(a)
+                                                         : detail::ArcRefusal{false, "an arc"};
+  };
+  detail::ArcWords w = xy_words({0, 0, 0}, {8, 0, 0});
+  w.radius = 3.9;
+  EXPECT_TRUE(refusal(w).at_r);
+  EXPECT_EQ(refusal(w).message, "R3.9000 mm is less than half the chord 4.0000 mm");
+  w.radius = 3.997;  // within 0.002 mm + 1e-3 of R: taken as a half circle
+  EXPECT_EQ(refusal(w).message, "an arc");
+  w.radius = 2e6;
+  EXPECT_EQ(refusal(w).message, "R2e+06 mm is larger than any machine's arc (at most 1e+06 mm); program a line");
+  w = xy_words({1, 1, 0}, {1, 1, 0});
+  w.radius = 5;
+  EXPECT_EQ(refusal(w).message, "R arc with end point equal to start: a full circle needs I J K");
+  w = xy_words({0, 0, 0}, {9, 0, 0});
+  w.offset1 = 4;
+  w.offset2 = -2;  // start radius sqrt(20) = 4.4721, end sqrt(29) = 5.3852
+  EXPECT_FALSE(refusal(w).at_r);
+  EXPECT_EQ(refusal(w).message, "G03 end radius 5.3852 mm differs from start 4.4721 mm (tol 0.0054 mm)");
+  w = xy_words({0, 0, 0}, {9, 0, 0});
+  EXPECT_EQ(refusal(w).message, "arc with zero radius");
 }
 
 }  // namespace
