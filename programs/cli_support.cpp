@@ -62,9 +62,9 @@ Expected<nc::ResolveOptions> ReadOptions::resolve_options() const {
   o.tool_offset_sign = tool_offset_sign;
   if (!tools.empty()) {
     const auto text = read_file(tools);
-    if (!text) return Error{text.error()};
+    if (!text) return text.failure();
     auto table = nc::read_tool_table(tools, *text);
-    if (!table) return Error{table.error()};
+    if (!table) return table.failure();
     o.tool_table = std::move(*table);
   }
   return o;
@@ -116,7 +116,7 @@ CLI::Option* add_columns_option(CLI::App& cmd, kin::TraceColumns& columns) {
 Expected<kin::Trace> read_log(const std::string& file, const kin::TraceRequirements& needs,
                               const kin::TraceColumns& columns) {
   const auto text = read_file(file);
-  if (!text) return Error{text.error()};
+  if (!text) return text.failure();
   return kin::read_trace(file, *text, needs, columns);
 }
 

@@ -29,15 +29,15 @@ Expected<comp::Compensation> measured_step(const Options& o, const LoadedProgram
   std::optional<est::IdealPath> own;
   if (!o.settings.ideal) {
     auto path = comp::ideal_path(original.program, original.toolpath, machine);
-    if (!path) return Error{path.error()};
+    if (!path) return path.failure();
     own.emplace(std::move(*path));
   }
   kin::TraceRequirements needs;
   for (int k = 0; k < kin::kAxisCount; ++k) needs.axes[static_cast<std::size_t>(k)] = machine.has_axis[k];
   const auto log = read_log(o.measured, needs, o.columns);
-  if (!log) return Error{log.error()};
+  if (!log) return log.failure();
   auto measured = comp::measured_run(*log, machine, ran.program, ran.toolpath, o.log_check);
-  if (!measured) return Error{measured.error()};
+  if (!measured) return measured.failure();
   run = std::move(*measured);
   return comp::compensate_measured(ran.program, ran.toolpath, machine, own ? *own : *o.settings.ideal, *run,
                                    o.settings);
@@ -75,7 +75,7 @@ std::string first_difference(const nc::Toolpath& a, const nc::Toolpath& b) {
 Expected<std::optional<LoadedProgram>> straight_program(const LoadedProgram& program, const ReadOptions& read,
                                                         std::string& header) {
   auto options = read.resolve_options();
-  if (!options) return Error{options.error()};
+  if (!options) return options.failure();
   options->straight_code = true;
   const nc::ResolveResult run = nc::resolve(program.program, *options);
   const nc::StraightCode& straight = run.straight_code;

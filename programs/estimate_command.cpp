@@ -127,7 +127,7 @@ Runner add_estimate_command(CLI::App& app) {
       densify.chord_mm = o->delta_max;
       pred::ProgrammedPath programmed = pred::programmed_path(*machine, *path, densify);
       if (programmed.tips.empty()) {
-        report(pred::no_feed_moves(o->program).message);
+        report(pred::no_feed_moves(o->program).text());
         return kExitBadInput;
       }
       // A log without rapid or block columns: its feed rows found as compensate --measured finds them.

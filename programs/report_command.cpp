@@ -100,7 +100,7 @@ Runner add_report_command(CLI::App& app) {
     auto run = [&](const LoadedProgram& p, const std::string& trace_file) -> Expected<report::Run> {
       if (trace_file.empty()) return report::predict(p.program, p.toolpath, *machine, *ideal);
       const auto trace = read_log(trace_file, {}, o->columns);
-      if (!trace) return Error{trace.error()};
+      if (!trace) return trace.failure();
       return report::from_trace(*trace, *machine, p.program, p.toolpath, *ideal);
     };
     const auto before = run(*original, o->original_trace);

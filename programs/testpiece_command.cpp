@@ -27,7 +27,7 @@ Expected<std::string> excitation_program(const kin::Machine& m, double duration_
   const nc::ResolveResult resolved = nc::resolve(parsed.program);
   if (!parsed.ok() || !resolved.ok()) return Error{"the excitation program does not read back (a defect of ndcomp)"};
   const auto summary = pred::simulate(parsed.program, resolved.toolpath, m, [](const kin::TraceSample&) {});
-  if (!summary) return Error{summary.error()};
+  if (!summary) return summary.failure();
   o.cycle_s = summary->duration_s;
   o.cycles = std::max(1, static_cast<int>(std::ceil(duration_s / o.cycle_s)));
   return testpiece::excitation(m, o);

@@ -69,7 +69,7 @@ est::IdealPath ideal_path(const pred::ProgrammedPath& programmed) {
 
 Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m) {
   auto path = pred::build_path(program, tp, m);
-  if (!path) return Error{path.error()};
+  if (!path) return path.failure();
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *path);
   if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
   return ideal_path(programmed);
@@ -88,7 +88,7 @@ Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp
     samples.add(s);
     if (each) each(s);
   });
-  if (!summary) return Error{summary.error()};
+  if (!summary) return summary.failure();
   return measure_samples(ideal, std::move(samples), summary->duration_s);
 }
 
@@ -186,7 +186,7 @@ class Compensator {
     for (int k = 0; k <= options_.max_iterations; ++k) {
       std::vector<std::size_t> at;
       auto corrected = corrected_.toolpath(nodes_, at);
-      if (!corrected) return Error{corrected.error()};
+      if (!corrected) return corrected.failure();
       Prediction p = predict_and_measure(*corrected);  // a program that cannot be predicted is much worse
       if (k == 0 && !p.figures.not_predicted.empty()) return Error{p.figures.not_predicted};
       const Iteration& it = summarize(std::move(p.figures));
@@ -222,7 +222,7 @@ class Compensator {
     take_step(false);  // the tool tip and axis together: the next log shows both
     std::vector<std::size_t> at;
     auto corrected = corrected_.toolpath(nodes_, at);
-    if (!corrected) return Error{corrected.error()};
+    if (!corrected) return corrected.failure();
     Prediction next = predict_and_measure(*corrected);
     out_.model_lag_s = lag_of(next.samples.command, next.samples.actual, m_.interpolator.period_s, 0.5);
     const std::string not_predicted = next.figures.not_predicted;
@@ -450,7 +450,7 @@ Expected<Programmed> programmed_of(const nc::Program& program, const nc::Toolpat
                                    const CompensateOptions& options) {
   if (auto why = options.invalid()) throw std::invalid_argument("CompensateOptions: " + *why);
   auto path = pred::build_path(program, tp, m);
-  if (!path) return Error{path.error()};
+  if (!path) return path.failure();
   Programmed out{std::move(*path), {}};
   out.programmed = pred::programmed_path(m, out.path);
   if (out.programmed.tips.empty()) return pred::no_feed_moves(program.file);
@@ -462,13 +462,13 @@ Expected<Programmed> programmed_of(const nc::Program& program, const nc::Toolpat
 Expected<Compensation> compensate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                   const CompensateOptions& options) {
   const auto p = programmed_of(program, tp, m, options);
-  if (!p) return Error{p.error()};
+  if (!p) return p.failure();
   std::optional<est::IdealPath> own;
   if (!options.ideal) own.emplace(ideal_path(p->programmed));
   const est::IdealPath& ideal = options.ideal ? *options.ideal : *own;
   const NodePlacement placement(program, tp, m, p->path, p->programmed, ideal, options.ideal == nullptr);
   const auto guard = JunctionGuard::make(program, m, p->path, placement, options);
-  if (!guard) return Error{guard.error()};
+  if (!guard) return guard.failure();
   return Compensator(program, tp, m, options, ideal, placement, *guard).run();
 }
 
@@ -476,7 +476,7 @@ Expected<Compensation> compensate_measured(const nc::Program& ran, const nc::Too
                                            const est::IdealPath& ideal, const MeasuredRun& run,
                                            const CompensateOptions& options) {
   const auto p = programmed_of(ran, tp, m, options);
-  if (!p) return Error{p.error()};
+  if (!p) return p.failure();
   // No point inserted where the error bends by what the log's noise makes of it (1 um of noise
   // on the S-path's log at the 1 um tolerance: 402 blocks inserted in the first run, 2,100 by
   // the third, ND MAX worse from the second on): five deviations of the noise at least.
@@ -484,7 +484,7 @@ Expected<Compensation> compensate_measured(const nc::Program& ran, const nc::Too
   o.insert_tolerance_mm = o.insert_tolerance_mm > 0 ? std::max(o.insert_tolerance_mm, 5 * run.noise_mm) : 0.0;
   const NodePlacement placement(ran, tp, m, p->path, p->programmed, ideal, false);
   const auto guard = JunctionGuard::make(ran, m, p->path, placement, o);
-  if (!guard) return Error{guard.error()};
+  if (!guard) return guard.failure();
   return Compensator(ran, tp, m, o, ideal, placement, *guard).step_from_log(run);
 }
 

@@ -38,7 +38,7 @@ Expected<kin::JointVector> CorrectedProgram::axes(const nc::Move& mv, const Node
     io.check_limits = false;  // bound() keeps the axes within their limits
     io.tool_length_mm = n.tool_mm;
     const auto sol = kin::inverse(m_, {n.pose.tip + n.correction, axis}, target, io);
-    if (!sol) return Error{sol.error()};
+    if (!sol) return sol.failure();
     for (int a = 0; a < 3; ++a) {
       if (programmed_axis(tp_, a)) target[a] = sol->q[a];  // the rotary axes as programmed, or as turned above
     }
@@ -71,8 +71,8 @@ Expected<nc::Toolpath> CorrectedProgram::toolpath(const std::vector<Node>& nodes
       nc::Move mv = tp_.moves[i];
       auto q = axes(mv, nodes[k]);
       if (!q) {
-        return Error{fmt::format("{}:{}: error: the corrected point is out of reach: {}", program_.file,
-                                 program_.blocks[mv.block].line, q.error())};
+        return Error::at(program_.file, {program_.blocks[mv.block].line, 0},
+                         fmt::format("the corrected point is out of reach: {}", q.error()));
       }
       // A point left where it is keeps its programmed end to the last digit (an expression's
       // value may have more digits than its letter's style; no word is written for it).

@@ -10,7 +10,7 @@ namespace ndcomp::comp {
 Expected<JunctionGuard> JunctionGuard::make(const nc::Program& program, const kin::Machine& m, const pred::Path& path,
                                             const NodePlacement& placement, const CompensateOptions& options) {
   auto plan = pred::plan_feed(path, m);
-  if (!plan) return Error{plan.error()};
+  if (!plan) return plan.failure();
   return JunctionGuard(program, m, path, placement, options, std::move(plan->profiles));
 }
 

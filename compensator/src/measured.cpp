@@ -29,19 +29,19 @@ Expected<double> log_period(const kin::Trace& log, const kin::Machine& m, double
   const double period = median_of(sorted);
   for (std::size_t k = 0; k < steps.size(); ++k) {
     if (std::fabs(steps[k] - period) > tolerance * period) {
-      return Error{
-          fmt::format("{}:{}: error: the log's rows are not evenly spaced: t {:.6g} -> {:.6g} s is {:.6g} s where "
-                      "the log's period is {:.6g} s",
-                      log.file, log.rows[k + 1], log.t[k], log.t[k + 1], steps[k], period)};
+      return Error::at(log.file, {log.rows[k + 1], 0},
+                       fmt::format("the log's rows are not evenly spaced: t {:.6g} -> {:.6g} s is {:.6g} s where "
+                                   "the log's period is {:.6g} s",
+                                   log.t[k], log.t[k + 1], steps[k], period));
     }
   }
   for (const double machine : {m.interpolator.period_s, m.interpolator.servo_period_s}) {
     if (std::fabs(period - machine) <= tolerance * machine) return period;
   }
-  return Error{
-      fmt::format("{}:{}: error: the log's period {:.6g} s is neither machine {}'s interpolation period {:.6g} s "
-                  "nor its servo period {:.6g} s",
-                  log.file, log.rows.front(), period, m.name, m.interpolator.period_s, m.interpolator.servo_period_s)};
+  return Error::at(log.file, {log.rows.front(), 0},
+                   fmt::format("the log's period {:.6g} s is neither machine {}'s interpolation period {:.6g} s "
+                               "nor its servo period {:.6g} s",
+                               period, m.name, m.interpolator.period_s, m.interpolator.servo_period_s));
 }
 
 /// The share of the path's runs that the places `at` (run, length along it) pass: the runs cut
@@ -251,21 +251,20 @@ Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m,
   if (auto why = check.invalid()) throw std::invalid_argument("LogCheck: " + *why);
   MeasuredRun out;
   out.rows = log.size();
-  if (log.size() < 2)
-    return Error{fmt::format("{}: error: {} rows in the log, at least 2 needed", log.file, log.size())};
+  if (log.size() < 2) return Error::at(log.file, {}, fmt::format("{} rows in the log, at least 2 needed", log.size()));
   auto period = log_period(log, m, check.period_tolerance);
-  if (!period) return Error{period.error()};
+  if (!period) return period.failure();
   out.period_s = *period;
   out.duration_s = log.t.back() - log.t.front();
   auto moves = pred::build_path(program, tp, m);
-  if (!moves) return Error{moves.error()};
+  if (!moves) return moves.failure();
   const pred::ProgrammedPath programmed = pred::programmed_path(m, *moves);
   if (programmed.tips.empty()) return pred::no_feed_moves(program.file);
   const est::IdealPath path = ideal_path(programmed);
   auto command = kin::trace_poses(log, m, true);
-  if (!command) return Error{command.error()};
+  if (!command) return command.failure();
   auto actual = kin::trace_poses(log, m, false);
-  if (!actual) return Error{actual.error()};
+  if (!actual) return actual.failure();
 
   out.feed_rows = log_feed_rows(log, m, *moves, programmed, command->tips, check.path_tolerance_mm);
   std::vector<est::PathPosition> places;
@@ -274,10 +273,10 @@ Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m,
     const std::size_t r = out.feed_rows[k];
     const est::Foot foot = path.foot(command->tips[r]);
     if (foot.distance > check.path_tolerance_mm) {
-      return Error{
-          fmt::format("{}:{}: error: at t {} s the log's command tool tip is {:.6f} mm from the path of {} (at "
-                      "most {} mm): a log of another program?",
-                      log.file, log.rows[r], log.t[r], foot.distance, program.file, check.path_tolerance_mm)};
+      return Error::at(log.file, {log.rows[r], 0},
+                       fmt::format("at t {} s the log's command tool tip is {:.6f} mm from the path of {} (at "
+                                   "most {} mm): a log of another program?",
+                                   log.t[r], foot.distance, program.file, check.path_tolerance_mm));
     }
     out.command_offset_mm = std::max(out.command_offset_mm, foot.distance);
     if (k > 0 && out.feed_rows[k - 1] + 1 == r) {
@@ -288,21 +287,21 @@ Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m,
   // Passed: bins no shorter than the command moves between two rows.
   out.coverage = coverage_of(path, places, std::max(0.5, 2 * largest_step));
   if (out.coverage < check.min_coverage) {
-    return Error{
-        fmt::format("{}: error: the log's command passes {:.1f} % of the feed path of {} (at least {:.1f} % "
-                    "within {} mm): a log of another program?",
-                    log.file, 100 * out.coverage, program.file, 100 * check.min_coverage, check.path_tolerance_mm)};
+    return Error::at(log.file, {},
+                     fmt::format("the log's command passes {:.1f} % of the feed path of {} (at least {:.1f} % "
+                                 "within {} mm): a log of another program?",
+                                 100 * out.coverage, program.file, 100 * check.min_coverage, check.path_tolerance_mm));
   }
   out.samples = samples_at(*command, *actual, out.feed_rows);
-  if (auto motion = est::require_motion(out.samples, log.file); !motion) return Error{motion.error()};
+  if (auto motion = est::require_motion(out.samples, log.file); !motion) return motion.failure();
   out.noise_mm = noise_of(out.samples.actual);
   // Over the feed rows, as the model's prediction is measured (compensate_measured).
   out.lag_s = lag_of(out.samples.command, out.samples.actual, out.period_s, check.max_lag_s + out.period_s);
   if (out.lag_s > check.max_lag_s) {
-    return Error{
-        fmt::format("{}: error: the log's actual positions lag its command by more than {} s: its actual columns "
-                    "are shifted against the command",
-                    log.file, check.max_lag_s)};
+    return Error::at(log.file, {},
+                     fmt::format("the log's actual positions lag its command by more than {} s: its actual columns "
+                                 "are shifted against the command",
+                                 check.max_lag_s));
   }
   return out;
 }

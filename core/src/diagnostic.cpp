@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "ndcomp/core/expected.hpp"
+
 namespace ndcomp {
 
 std::string Diagnostic::format() const {
@@ -41,6 +43,21 @@ void Diagnostics::error(const std::string& file, SourceLocation at, std::string 
 void Diagnostics::warning(const std::string& file, SourceLocation at, std::string message) {
   if (saturated() || seen(file, at, message)) return;
   items_.push_back({Severity::kWarning, file, at, std::move(message)});
+}
+
+Error::Error(std::string message) : text_(message) { diagnostic_.message = std::move(message); }
+
+Error Error::at(std::string file, SourceLocation where, std::string message) {
+  Error e;
+  e.diagnostic_ = {Severity::kError, std::move(file), where, std::move(message)};
+  e.text_ = e.diagnostic_.format();
+  return e;
+}
+
+Error& Error::note(std::string context) & {
+  text_ += "\nnote: " + context;
+  notes_.push_back(std::move(context));
+  return *this;
 }
 
 }  // namespace ndcomp

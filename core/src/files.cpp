@@ -116,7 +116,7 @@ std::string read_stream(std::istream& in, std::size_t max_bytes) {
 Error too_large(const std::string& path, std::size_t max_bytes) {
   const std::string bound =
       max_bytes >= (1u << 20) ? fmt::format("{} MiB", max_bytes >> 20) : fmt::format("{} bytes", max_bytes);
-  return Error{fmt::format("{}: error: larger than the {} an input may have", path, bound)};
+  return Error::at(path, {}, fmt::format("larger than the {} an input may have", bound));
 }
 
 }  // namespace
@@ -129,10 +129,10 @@ Expected<std::string> read_file(const std::string& path, std::size_t max_bytes) 
   }
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
-    return Error{fmt::format("{}: error: is a directory, not a file", path)};
+    return Error::at(path, {}, "is a directory, not a file");
   }
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("{}: error: cannot open: {}", path, errno_text())};
+  if (!in) return Error::at(path, {}, fmt::format("cannot open: {}", errno_text()));
   std::string content;
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
@@ -148,7 +148,7 @@ Expected<std::string> read_file(const std::string& path, std::size_t max_bytes) 
     content = read_stream(in, max_bytes);
     if (content.size() > max_bytes) return too_large(path, max_bytes);
   }
-  if (in.bad()) return Error{fmt::format("{}: error: read failed: {}", path, errno_text())};
+  if (in.bad()) return Error::at(path, {}, fmt::format("read failed: {}", errno_text()));
   return content;
 }
 
@@ -164,26 +164,27 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
   for (const std::string& input : options.protected_inputs) {
     if (options.allow_overwrite_input || input.empty() || !fs::exists(path, ec)) continue;
     if (input == "-" ? is_standard_input(path) : fs::equivalent(path, input, ec)) {
-      return Error{fmt::format("{}: error: output would overwrite the input {}; choose another output", path,
-                               input == "-" ? "(standard input)" : input)};
+      return Error::at(path, {},
+                       fmt::format("output would overwrite the input {}; choose another output",
+                                   input == "-" ? "(standard input)" : input));
     }
   }
   if (fs::is_directory(path, ec)) {
-    return Error{fmt::format("{}: error: is a directory, not a file", path)};
+    return Error::at(path, {}, "is a directory, not a file");
   }
   const bool link = fs::is_symlink(path, ec);
   if ((fs::exists(path, ec) && !fs::is_regular_file(path, ec)) || (link && !fs::exists(path, ec))) {
     // A device or pipe (/dev/null, /dev/full, a FIFO, /dev/stdout on a pipe), or a link to
     // nothing yet: write into it; renaming a temporary file over it would replace the node.
     f.fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (f.fd_ < 0) return Error{fmt::format("{}: error: cannot open output: {}", path, errno_text())};
+    if (f.fd_ < 0) return Error::at(path, {}, fmt::format("cannot open output: {}", errno_text()));
     f.mode_ = Mode::kDevice;
     return f;
   }
   // Through a link (/dev/stdout to a file, a link of the user's) the file it names is replaced,
   // never the link itself.
   const fs::path target = link ? fs::canonical(path, ec) : fs::path(path);
-  if (ec) return Error{fmt::format("{}: error: cannot resolve output link: {}", path, ec.message())};
+  if (ec) return Error::at(path, {}, fmt::format("cannot resolve output link: {}", ec.message()));
   f.target_ = target.string();
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   // ".NAME.ndcomp-PID-XXXXXX", NAME shortened where the whole would pass the 255 bytes a name
@@ -197,7 +198,7 @@ Expected<OutputFile> OutputFile::open(const std::string& path, const WriteOption
   f.fd_ = ::mkstemp(f.temporary_.data());
   if (f.fd_ < 0) {
     f.temporary_.clear();
-    return Error{fmt::format("{}: error: cannot create output: {}", path, errno_text())};
+    return Error::at(path, {}, fmt::format("cannot create output: {}", errno_text()));
   }
   f.mode_ = Mode::kTemporary;
   f.slot_ = register_temporary(f.temporary_);
@@ -229,7 +230,7 @@ Expected<void> OutputFile::write(std::string_view piece) {
     return {};
   }
   if (!write_all(fd_, piece)) {
-    return Error{fmt::format("{}: error: cannot write output: {}", path_, errno_text())};
+    return Error::at(path_, {}, fmt::format("cannot write output: {}", errno_text()));
   }
   return {};
 }
@@ -265,13 +266,13 @@ Expected<void> OutputFile::commit() {
       slot_ = -1;
     }
   }
-  if (!ok) return Error{fmt::format("{}: error: cannot write output: {}", path_, reason)};
+  if (!ok) return Error::at(path_, {}, fmt::format("cannot write output: {}", reason));
   return {};
 }
 
 Expected<void> write_file_atomically(const std::string& path, std::string_view content, const WriteOptions& options) {
   auto f = OutputFile::open(path, options);
-  if (!f) return Error{f.error()};
+  if (!f) return f.failure();
   if (auto w = f->write(content); !w) return w;
   return f->commit();
 }

@@ -31,22 +31,22 @@ Expected<DesignCurve> read_design_curve(const std::string& file, std::string_vie
     return Error{fmt::format("{}:1:1: error: the tool axis needs all three columns i, j, k", file)};
   }
   if (t.rows() < 2) {
-    return Error{
-        fmt::format("{}: error: {} row{} of points, at least 2 needed", file, t.rows(), t.rows() == 1 ? "" : "s")};
+    return Error::at(file, {},
+                     fmt::format("{} row{} of points, at least 2 needed", t.rows(), t.rows() == 1 ? "" : "s"));
   }
   DesignCurve out;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     for (const auto& c : {x, y, z, i, j, k, run}) {
       if (c && std::isnan(t.at(r, *c))) {
-        return Error{fmt::format("{}:{}: error: column {}: empty cell", file, t.lines[r], t.columns[*c])};
+        return Error::at(file, {t.lines[r], 0}, fmt::format("column {}: empty cell", t.columns[*c]));
       }
     }
     out.tips.emplace_back(t.at(r, *x), t.at(r, *y), t.at(r, *z));
     if (i) {
       const Vec3 a(t.at(r, *i), t.at(r, *j), t.at(r, *k));
       if (!(a.norm() > 1e-9)) {
-        return Error{fmt::format("{}:{}: error: tool axis ({}, {}, {}) has no direction", file, t.lines[r], a.x(),
-                                 a.y(), a.z())};
+        return Error::at(file, {t.lines[r], 0},
+                         fmt::format("tool axis ({}, {}, {}) has no direction", a.x(), a.y(), a.z()));
       }
       out.axes.push_back(a.normalized());
     }

@@ -234,10 +234,10 @@ Expected<void> require_motion(const ToolSamples& s, const std::string& file) {
   };
   for (const auto* tips : {&s.actual, &s.command}) {
     if (tips->empty() || reach(*tips) > kStillMm) continue;
-    return Error{
-        fmt::format("{}: error: the {} tool tip does not move in the trace's {} samples (all within {:g} mm "
-                    "of the first): no path to measure",
-                    file, tips == &s.actual ? "actual" : "command", tips->size(), kStillMm)};
+    return Error::at(file, {},
+                     fmt::format("the {} tool tip does not move in the trace's {} samples (all within {:g} mm "
+                                 "of the first): no path to measure",
+                                 tips == &s.actual ? "actual" : "command", tips->size(), kStillMm));
   }
   return {};
 }

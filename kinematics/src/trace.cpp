@@ -143,8 +143,8 @@ Expected<Trace> read_trace(const std::string& file, std::string_view text, const
   if (const auto why = lookup.problem()) return Error{*why};
   const std::size_t n = table.rows();
   if (n < needs.min_rows) {
-    return Error{
-        fmt::format("{}: error: {} row{} of samples, at least {} needed", file, n, n == 1 ? "" : "s", needs.min_rows)};
+    return Error::at(file, {},
+                     fmt::format("{} row{} of samples, at least {} needed", n, n == 1 ? "" : "s", needs.min_rows));
   }
   // A cell of a column that is read must be a number.
   auto read_column = [&](const std::optional<ColumnRead>& c, std::vector<double>& out) -> Expected<void> {
@@ -157,40 +157,39 @@ Expected<Trace> read_trace(const std::string& file, std::string_view text, const
       }
       const double v = table.at(r, *c->column);
       if (std::isnan(v)) {
-        return Error{
-            fmt::format("{}:{}: error: column {}: empty cell", file, table.lines[r], table.columns[*c->column])};
+        return Error::at(file, {table.lines[r], 0}, fmt::format("column {}: empty cell", table.columns[*c->column]));
       }
       out.push_back(v * c->scale);
     }
     return {};
   };
-  if (auto r = read_column(t, trace.t); !r) return Error{r.error()};
+  if (auto r = read_column(t, trace.t); !r) return r.failure();
   for (std::size_t r = 1; r < n; ++r) {
     if (!(trace.t[r] > trace.t[r - 1])) {
-      return Error{fmt::format("{}:{}: error: time {} s does not increase (previous row: {} s)", file, table.lines[r],
-                               trace.t[r], trace.t[r - 1])};
+      return Error::at(file, {table.lines[r], 0},
+                       fmt::format("time {} s does not increase (previous row: {} s)", trace.t[r], trace.t[r - 1]));
     }
   }
   trace.rows = table.lines;
   if (block) {
     std::vector<double> blocks;
-    if (auto r = read_column(block, blocks); !r) return Error{r.error()};
+    if (auto r = read_column(block, blocks); !r) return r.failure();
     trace.block.reserve(n);
     for (double v : blocks) trace.block.push_back(v >= 0 && v < 4e9 ? static_cast<std::uint32_t>(v) : 0);
   }
   if (rapid) {
     std::vector<double> flags;
-    if (auto r = read_column(rapid, flags); !r) return Error{r.error()};
+    if (auto r = read_column(rapid, flags); !r) return r.failure();
     trace.rapid.reserve(n);
     for (double v : flags) trace.rapid.push_back(v != 0 ? 1 : 0);
   }
   for (int k = 0; k < kAxisCount; ++k) {
-    if (auto r = read_column(cmd[k], trace.command[k]); !r) return Error{r.error()};
-    if (auto r = read_column(act[k], trace.actual[k]); !r) return Error{r.error()};
+    if (auto r = read_column(cmd[k], trace.command[k]); !r) return r.failure();
+    if (auto r = read_column(act[k], trace.actual[k]); !r) return r.failure();
   }
   for (std::size_t c = 0; c < kTip.size(); ++c) {
-    if (auto r = read_column(tip_cmd[c], trace.tip_command[c]); !r) return Error{r.error()};
-    if (auto r = read_column(tip_act[c], trace.tip_actual[c]); !r) return Error{r.error()};
+    if (auto r = read_column(tip_cmd[c], trace.tip_command[c]); !r) return r.failure();
+    if (auto r = read_column(tip_act[c], trace.tip_actual[c]); !r) return r.failure();
   }
   // The tool-tip columns come as a whole, and the tool axis is a unit vector.
   for (const auto* side : {&trace.tip_command, &trace.tip_actual}) {
@@ -208,10 +207,10 @@ Expected<Trace> read_trace(const std::string& file, std::string_view text, const
       const double norm =
           std::sqrt(std::pow((*side)[3][r], 2) + std::pow((*side)[4][r], 2) + std::pow((*side)[5][r], 2));
       if (std::fabs(norm - 1) > kUnitTolerance) {
-        return Error{fmt::format(
-            "{}:{}: error: the tool axis (i_{}, j_{}, k_{}) = ({}, {}, {}) is not a "
-            "unit vector: its length is {:.6g}",
-            file, table.lines[r], suffix, suffix, suffix, (*side)[3][r], (*side)[4][r], (*side)[5][r], norm)};
+        return Error::at(file, {table.lines[r], 0},
+                         fmt::format("the tool axis (i_{}, j_{}, k_{}) = ({}, {}, {}) is not a "
+                                     "unit vector: its length is {:.6g}",
+                                     suffix, suffix, suffix, (*side)[3][r], (*side)[4][r], (*side)[5][r], norm));
       }
     }
   }

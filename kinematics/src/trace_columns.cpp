@@ -176,7 +176,7 @@ Expected<TraceColumns> parse_trace_columns(std::string_view spec) {
   for (const std::string_view entry : entries_of(spec)) {
     if (entry.empty()) continue;
     auto e = entry_of(entry);
-    if (!e) return Error{e.error()};
+    if (!e) return e.failure();
     if (columns.sources.contains(e->first)) {
       return Error{fmt::format("--columns: {} is mapped twice", e->first)};
     }

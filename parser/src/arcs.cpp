@@ -48,8 +48,8 @@ std::variant<Arc, ArcRefusal> arc_of(const ArcWords& w) {
                               w.tolerance_rel * std::max(a.start_radius_mm, a.end_radius_mm));
   if (a.start_radius_mm < 1e-9) return ArcRefusal{false, "arc with zero radius"};
   if (std::fabs(a.end_radius_mm - a.start_radius_mm) > tol) {
-    return ArcRefusal{false, fmt::format("{} end radius {:.4f} mm differs from start {:.4f} mm (tol {:.4f} mm)",
-                                         motion, a.end_radius_mm, a.start_radius_mm, tol)};
+    return ArcRefusal{false, fmt::format("{} end radius {:.4f} mm differs from start {:.4f} mm (tol {:.4f} mm)", motion,
+                                         a.end_radius_mm, a.start_radius_mm, tol)};
   }
   a.center[a1] = c1;
   a.center[a2] = c2;
@@ -91,8 +91,8 @@ Arc Resolver::arc(const AxisVector& target) {
   }
   use(l1), use(l2);
   if (w_.has(normal_letter)) {
-    throw BlockError{w_.at(normal_letter), fmt::format("{} is not a centre offset in the {} plane", normal_letter,
-                                                       plane_name(modal_.plane))};
+    throw BlockError{w_.at(normal_letter),
+                     fmt::format("{} is not a centre offset in the {} plane", normal_letter, plane_name(modal_.plane))};
   }
   auto made = arc_of(words);
   if (const ArcRefusal* refusal = std::get_if<ArcRefusal>(&made)) {

@@ -161,8 +161,7 @@ void Resolver::call(const Control& c) {
 
 void Resolver::return_from(const Control& c) {
   const std::uint32_t sub = links().partner[index_of(c)];
-  if (stack_.empty() || !stack_.back().oword || stack_.back().sub_source != src_ ||
-      stack_.back().sub_control != sub) {
+  if (stack_.empty() || !stack_.back().oword || stack_.back().sub_source != src_ || stack_.back().sub_control != sub) {
     throw BlockError{c.offset, fmt::format("{} reached without a call of it", control_name(src_, sub))};
   }
   if (c.arg_count > 0) {
@@ -333,14 +332,15 @@ std::uint32_t Resolver::goto_target(const Control& c) {
   return numbered_block(n, pc_, c.keyword, fmt::format("GOTO {}", n));
 }
 
-std::uint32_t Resolver::numbered_block(std::uint32_t n, std::uint32_t from, std::uint32_t offset, const std::string& what) {
+std::uint32_t Resolver::numbered_block(std::uint32_t n, std::uint32_t from, std::uint32_t offset,
+                                       const std::string& what) {
   Source& source = sources_[src_];
   if (source.program_of_block.empty()) index_sequence_numbers(source);
   const std::uint32_t program = source.program_of_block[from];
   const auto it = source.numbered.find(std::uint64_t{program} << 32 | n);
   if (it == source.numbered.end()) {
-    throw BlockError{
-        offset, fmt::format("{}: no block N{} in this program (from line {})", what, n, p_->blocks[program].line)};
+    throw BlockError{offset,
+                     fmt::format("{}: no block N{} in this program (from line {})", what, n, p_->blocks[program].line)};
   }
   if (it->second == kNone) {
     std::vector<std::uint32_t> lines;
@@ -357,11 +357,11 @@ std::uint32_t Resolver::numbered_block(std::uint32_t n, std::uint32_t from, std:
       inside = l == loops[target];
     }
     if (!inside) {
-      throw BlockError{offset, fmt::format("{}: N{} (line {}) is inside the loop {} at line {}, and a jump may "
-                                           "leave a loop but not enter one",
-                                           what, n, p_->blocks[target].line,
-                                           detail::control_name(*p_, p_->controls[loops[target]]),
-                                           p_->blocks[block_of(loops[target])].line)};
+      throw BlockError{
+          offset, fmt::format("{}: N{} (line {}) is inside the loop {} at line {}, and a jump may "
+                              "leave a loop but not enter one",
+                              what, n, p_->blocks[target].line, detail::control_name(*p_, p_->controls[loops[target]]),
+                              p_->blocks[block_of(loops[target])].line)};
     }
   }
   return target;

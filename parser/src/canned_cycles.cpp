@@ -67,8 +67,7 @@ void Resolver::canned_cycle(const Block& b) {
   const double r = modal_.incremental ? *cycle_start_height_ + *cycle_r_ : *cycle_r_;
   const double bottom = modal_.incremental ? r + *cycle_bottom_ : *cycle_bottom_;
   if (bottom > r) {
-    throw BlockError{at,
-                     fmt::format("{} hole bottom {}{:.4f} mm is above the R plane {:.4f} mm", name, dl, bottom, r)};
+    throw BlockError{at, fmt::format("{} hole bottom {}{:.4f} mm is above the R plane {:.4f} mm", name, dl, bottom, r)};
   }
   tp_.axes_used = static_cast<std::uint8_t>(tp_.axes_used | (1u << d));
   auto along = [&](double value) {

@@ -287,11 +287,9 @@ void Resolver::apply_assignments(const Block& b) {
     if (t.op == ExprOp::kNamed) {
       const std::uint32_t id = named_of(t);
       if (predefined_value(named_kind_[id])) {
-        throw BlockError{t.offset,
-                         fmt::format("#<{}> is a read-only parameter of the controller", p_->names[t.name])};
+        throw BlockError{t.offset, fmt::format("#<{}> is a read-only parameter of the controller", p_->names[t.name])};
       }
-      if (std::isnan(value))
-        throw BlockError{t.offset, fmt::format("#<{}> set to a vacant value", p_->names[t.name])};
+      if (std::isnan(value)) throw BlockError{t.offset, fmt::format("#<{}> set to a vacant value", p_->names[t.name])};
       named_[id] = value;
       named_set_[id] = true;
     } else {

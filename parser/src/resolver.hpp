@@ -85,7 +85,7 @@ inline constexpr int kAlarmParameter = 3000;
 /// G65's argument specification I: the local variable of each letter A..Z (0: not an argument).
 /// I, J and K given more than once follow specification II: set k (0..9) to #(4 + 3k) .. #(6 + 3k).
 inline constexpr std::array<int, 26> kMacroArgument{1, 2, 3, 7,  8,  9,  0,  11, 4,  5,  6,  0,  13,
-                                             0, 0, 0, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26};
+                                                    0, 0, 0, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26};
 /// LinuxCNC's numbered parameters are #1..#5602 (EXISTS answers by it).
 inline constexpr double kLinuxCncParameters = 5602;
 

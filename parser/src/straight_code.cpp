@@ -24,8 +24,7 @@ void Resolver::record_straight(const Word& w, double v) {
   // on all but codes and counts keeps the value off `--integer-units`' least increments.
   std::array<char, 400> buf;
   const double value = std::fabs(v) < kStraightZero ? 0.0 : v;
-  std::string text(buf.data(),
-                   std::to_chars(buf.data(), buf.data() + buf.size(), value, std::chars_format::fixed).ptr);
+  std::string text(buf.data(), std::to_chars(buf.data(), buf.data() + buf.size(), value, std::chars_format::fixed).ptr);
   const bool code = std::string_view("GMNTHDLPO").find(w.letter) != std::string_view::npos;
   if (!code && text.find('.') == std::string::npos) text += '.';
   straight_words_.push_back({w.letter, v, w.letter + text});

@@ -28,24 +28,24 @@ Expected<std::vector<ToolEntry>> read_tool_table(const std::string& file, std::s
       double value = 0;
       const auto r = std::from_chars(row.data() + i, row.data() + row.size(), value);
       if (letter < 'A' || letter > 'Z' || r.ec != std::errc() || !std::isfinite(value)) {
-        return Error{fmt::format("{}: error: expected a letter and a number (T1, Z25.4), found '{}'", at(start),
-                                 row.substr(start, std::min<std::size_t>(12, row.size() - start)))};
+        return Error::at(at(start), {},
+                         fmt::format("expected a letter and a number (T1, Z25.4), found '{}'",
+                                     row.substr(start, std::min<std::size_t>(12, row.size() - start))));
       }
       i = static_cast<std::size_t>(r.ptr - row.data());
       if (letter == 'T') {
         if (value != std::floor(value) || value < 0 || value > 99999) {
-          return Error{
-              fmt::format("{}: error: tool number T{} is not a whole number from 0 to 99999", at(start), value)};
+          return Error::at(at(start), {}, fmt::format("tool number T{} is not a whole number from 0 to 99999", value));
         }
         tool = ToolEntry{static_cast<int>(value), 0.0};
       } else if (letter == 'Z') {
-        if (!tool) return Error{fmt::format("{}: error: Z before the tool's T", at(start))};
+        if (!tool) return Error::at(at(start), {}, "Z before the tool's T");
         tool->z_offset_mm = value * mm_per_unit;
       }
     }
     if (tool) {
       for (const ToolEntry& t : tools) {
-        if (t.number == tool->number) return Error{fmt::format("{}: error: tool {} listed twice", at(0), t.number)};
+        if (t.number == tool->number) return Error::at(at(0), {}, fmt::format("tool {} listed twice", t.number));
       }
       tools.push_back(*tool);
     }

@@ -132,11 +132,11 @@ DriveFigures drive_figures(const DriveParameters& p, const kin::InterpolatorSett
 Expected<void> check_drive_settles(const kin::Machine& m, int axis, const DriveParameters& p) {
   if (steady_following_error(p, m.interpolator, kin::is_rotary(axis), settle_time(p))) return {};
   const kin::ServoValue& gain = *m.servo[axis].find("position_gain");  // required
-  return Error{
-      fmt::format("{}:{}:{}: error: axes.{}.servo: the drive's loop does not settle at servo period {:g} s "
-                  "(its following error on a 1000 /min ramp keeps changing: an unstable or oscillating "
-                  "loop); 'ndcomp machine show' gives its figures",
-                  m.file, gain.begin.line, gain.begin.column, kin::kAxisLetters[axis], m.interpolator.servo_period_s)};
+  return Error::at(m.file, {gain.begin.line, gain.begin.column},
+                   fmt::format("axes.{}.servo: the drive's loop does not settle at servo period {:g} s "
+                               "(its following error on a 1000 /min ramp keeps changing: an unstable or oscillating "
+                               "loop); 'ndcomp machine show' gives its figures",
+                               kin::kAxisLetters[axis], m.interpolator.servo_period_s));
 }
 
 }  // namespace ndcomp::pred

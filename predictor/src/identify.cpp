@@ -367,32 +367,32 @@ Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log, 
   Identification id;
   id.samples = log.size();
   id.log_file = log.file;
-  if (log.size() < 2) return Error{fmt::format("{}: error: the log has fewer than two samples", log.file)};
+  if (log.size() < 2) return Error::at(log.file, {}, "the log has fewer than two samples");
   id.log_duration_s = log.t.back() - log.t.front();
   const double dt = id.log_duration_s / static_cast<double>(log.size() - 1);
   for (std::size_t i = 1; i < log.size(); ++i) {
     const double step = log.t[i] - log.t[i - 1];
     if (std::fabs(step - dt) > 1e-3 * dt + 1e-7) {
-      return Error{
-          fmt::format("{}:{}: error: time step {} s; the log must be sampled at a constant "
-                      "period ({} s on average)",
-                      log.file, log.rows[i], step, dt)};
+      return Error::at(log.file, {log.rows[i], 0},
+                       fmt::format("time step {} s; the log must be sampled at a constant "
+                                   "period ({} s on average)",
+                                   step, dt));
     }
   }
   kin::InterpolatorSettings settings = m.interpolator;
   settings.period_s = dt;
   const double ratio = dt / settings.servo_period_s;
   if (ratio < 1 - 1e-6 || std::fabs(ratio - std::round(ratio)) > 1e-3) {
-    return Error{
-        fmt::format("{}: error: the log's period {} s is not a whole multiple of the servo "
-                    "period {} s of machine {}",
-                    log.file, dt, settings.servo_period_s, m.name)};
+    return Error::at(log.file, {},
+                     fmt::format("the log's period {} s is not a whole multiple of the servo "
+                                 "period {} s of machine {}",
+                                 dt, settings.servo_period_s, m.name));
   }
   std::vector<AxisProblem> problems;
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k] || log.command[k].empty() || log.actual[k].empty()) continue;
     auto start = drive_parameters(m, k);
-    if (!start) return Error{start.error()};
+    if (!start) return start.failure();
     if (!*start) continue;  // an ideal axis has nothing to fit
     const std::vector<double>& c = log.command[k];
     const auto moves = std::find_if(c.begin(), c.end(), [&](double v) { return v != c.front(); });
@@ -425,10 +425,10 @@ Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log, 
   if (problems.empty()) {
     std::string why;
     for (const std::string& note : id.notes) why += "; " + note;
-    return Error{
-        fmt::format("{}: error: no axis to identify: the log needs <AXIS>_cmd and <AXIS>_act "
-                    "columns of moving axes that have a servo table in machine {}{}",
-                    log.file, m.name, why)};
+    return Error::at(log.file, {},
+                     fmt::format("no axis to identify: the log needs <AXIS>_cmd and <AXIS>_act "
+                                 "columns of moving axes that have a servo table in machine {}{}",
+                                 m.name, why));
   }
   std::mutex progress_lock;  // the axes finish on worker threads
   std::size_t done = 0;

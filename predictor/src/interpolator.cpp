@@ -105,10 +105,9 @@ Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
     if (failed) return *failed;
     if (slow.empty()) return cuts;
     if (cuts.passes == kMaxRepairs) {
-      return Error{
-          fmt::format("{}: error: the interpolator could not meet the axis limits: lower "
-                      "the feed or raise the interpolator's filter times",
-                      source.file())};
+      return Error::at(source.file(), {},
+                       "the interpolator could not meet the axis limits: lower "
+                       "the feed or raise the interpolator's filter times");
     }
     if (cuts.count.size() <= slow.back()) cuts.count.resize(slow.back() + 1, 0);
     for (const std::uint32_t i : slow) ++cuts.count[i];
@@ -118,7 +117,7 @@ Expected<FeedCuts> feed_cuts(SegmentSource& source, const kin::Machine& m,
 Expected<FeedPlanner> repaired_plan(SegmentSource& source, const kin::Machine& m, const PlannerOptions& options,
                                     const std::function<void(int, std::uint32_t)>& progress) {
   auto cuts = feed_cuts(source, m, progress);
-  if (!cuts) return Error{cuts.error()};
+  if (!cuts) return cuts.failure();
   source.rewind();
   return FeedPlanner(source, m, std::move(*cuts), options);
 }
@@ -128,7 +127,7 @@ Expected<Plan> plan_feed(Path path, const kin::Machine& m) {
   {
     PathSegments source(path);
     auto planner = repaired_plan(source, m);
-    if (!planner) return Error{planner.error()};
+    if (!planner) return planner.failure();
     p.timing = planner->timing();
     p.repairs = planner->repairs();
     p.profiles.reserve(path.segments.size());
@@ -137,7 +136,7 @@ Expected<Plan> plan_feed(Path path, const kin::Machine& m) {
     PlannedSegment s;
     for (;;) {
       auto more = planner->next(s);
-      if (!more) return Error{more.error()};
+      if (!more) return more.failure();
       if (!*more) break;
       p.profiles.push_back(s.profile);
       p.start_time.push_back(s.start_time);
@@ -172,7 +171,7 @@ bool Interpolator::read_next() {
   PlannedSegment s;
   auto more = plan_.next(s);
   if (!more) {
-    error_ = Error{more.error()};
+    error_ = more.failure();
     return false;
   }
   if (!*more) {

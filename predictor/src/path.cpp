@@ -153,7 +153,7 @@ bool straight(const Segment& g) {
 }  // namespace
 
 Error no_feed_moves(const std::string& file) {
-  return Error{fmt::format("{}: error: the program has no feed moves: no path to measure against or to correct", file)};
+  return Error::at(file, {}, "the program has no feed moves: no path to measure against or to correct");
 }
 
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options) {
@@ -258,7 +258,7 @@ Expected<JointVector> move_axes(const kin::Machine& m, const nc::Toolpath& tp, c
   o.check_limits = false;
   o.tool_length_mm = move_tool(m, f).rtcp_length_mm;
   auto sol = kin::inverse(m, target, hint, o);
-  if (!sol) return Error{sol.error()};
+  if (!sol) return sol.failure();
   q.head<3>() = sol->q.head<3>();  // the rotary axes stay exactly as programmed
   return q;
 }
@@ -282,13 +282,14 @@ Expected<bool> PathBuilder::next(Segment& out) {
   if (move_ == 0) {
     for (int i = 0; i < kin::kAxisCount; ++i) {
       if ((tp_.axes_used >> i & 1) && !machine_.has_axis[i]) {
-        return Error{fmt::format("{}: error: the program moves {}, which machine {} does not have", program_.file,
-                                 kin::kAxisLetters[i], machine_.name)};
+        return Error::at(
+            program_.file, {},
+            fmt::format("the program moves {}, which machine {} does not have", kin::kAxisLetters[i], machine_.name));
       }
     }
   }
   while (pending_.size() < 2 && move_ < tp_.moves.size()) {
-    if (auto r = read(); !r) return Error{r.error()};
+    if (auto r = read(); !r) return r.failure();
   }
   if (pending_.empty()) return false;
   Pending& p = pending_.front();
@@ -298,7 +299,7 @@ Expected<bool> PathBuilder::next(Segment& out) {
     // A segment that starts and ends at rest has no junction to leave room for.
     const bool alone = g.stop_at_end && previous_stops_;
     auto l = limits_along(machine_, p.rate, p.bend, p.feed, alone ? 1.0 : kPathShare);
-    if (!l) return Error{fmt::format("{}:{}: error: {}", program_.file, g.line, l.error())};
+    if (!l) return Error::at(program_.file, {g.line, 0}, l.error());
     g.limits = *l;
   }
   previous_stops_ = g.stop_at_end;
@@ -311,8 +312,8 @@ Expected<bool> PathBuilder::read() {
   const nc::Program& program = program_;
   const nc::Toolpath& tp = tp_;
   const kin::Machine& m = machine_;
-  auto where = [&](const nc::Move& mv) {  // "file:line: error"
-    return fmt::format("{}:{}: error", program.file, program.blocks[mv.block].line);
+  auto move_error = [&](const nc::Move& mv, std::string message) {
+    return Error::at(program.file, {program.blocks[mv.block].line, 0}, std::move(message));
   };
   for (; move_ < tp.moves.size(); ++move_) {
     const std::size_t i = move_;
@@ -339,15 +340,14 @@ Expected<bool> PathBuilder::read() {
       continue;
     }
     if (mv.feed_mode == nc::FeedMode::kPerRevolution && mv.kind != nc::MoveKind::kRapid) {
-      return Error{
-          fmt::format("{}: feed per revolution (G95) needs the spindle speed, which the "
-                      "predictor does not model; program G94 or G93",
-                      where(mv))};
+      return move_error(mv,
+                        "feed per revolution (G95) needs the spindle speed, which the predictor does not model; "
+                        "program G94 or G93");
     }
     auto end = move_axes(m, tp, mv, q_);
-    if (!end) return Error{fmt::format("{}: {}", where(mv), end.error())};
+    if (!end) return move_error(mv, end.error());
     g.q1 = *end;
-    if (auto v = m.limit_violation(g.q1)) return Error{fmt::format("{}: {}", where(mv), *v)};
+    if (auto v = m.limit_violation(g.q1)) return move_error(mv, *v);
     const bool rtcp = mv.tool_length == nc::ToolLength::kRtcp;
     g.rapid = mv.kind == nc::MoveKind::kRapid;
     const JointVector dq = g.q1 - g.q0;
@@ -397,7 +397,7 @@ Expected<bool> PathBuilder::read() {
     // The programmed feed as a speed along s.
     double feed_speed = std::numeric_limits<double>::infinity();
     if (!g.rapid) {
-      if (!(mv.feed > 0)) return Error{fmt::format("{}: feed move without a feed", where(mv))};
+      if (!(mv.feed > 0)) return move_error(mv, "feed move without a feed");
       if (mv.feed_mode == nc::FeedMode::kInverseTime) {
         feed_speed = g.length * mv.feed;  // the block takes 1/F minutes
       } else {
@@ -420,7 +420,7 @@ Expected<bool> PathBuilder::read() {
         const double s = g.length * j / n;
         const JointVector a = axes_at(m, g, s - eps), b = axes_at(m, g, s + eps);
         const JointVector c = axes_at(m, g, s);
-        if (auto v = m.limit_violation(c)) return Error{fmt::format("{}: {}", where(mv), *v)};
+        if (auto v = m.limit_violation(c)) return move_error(mv, *v);
         const JointVector d1 = (b - a) / (2 * eps), d2 = (b - 2 * c + a) / (eps * eps);
         d_max = d_max.cwiseMax(d1.cwiseAbs());
         c_max = c_max.cwiseMax(d2.cwiseAbs());
@@ -469,7 +469,7 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp, co
   Segment g;
   for (;;) {
     auto more = builder.next(g);
-    if (!more) return Error{more.error()};
+    if (!more) return more.failure();
     if (!*more) return path;
     path.segments.push_back(std::move(g));
   }

@@ -62,7 +62,7 @@ Expected<void> FeedPlanner::read_ahead(std::size_t count) {
   while (!source_done_ && ahead_.size() < count) {
     Ahead e;
     auto more = source_.next(e.segment);
-    if (!more) return Error{more.error()};
+    if (!more) return more.failure();
     if (!*more) {
       source_done_ = true;
       break;
@@ -172,11 +172,11 @@ Expected<void> FeedPlanner::settle_end_speeds() {
 
 Expected<bool> FeedPlanner::next(PlannedSegment& out) {
   if (ahead_.empty()) {
-    if (auto r = read_ahead(1); !r) return Error{r.error()};
+    if (auto r = read_ahead(1); !r) return r.failure();
     if (ahead_.empty()) return false;
   }
   if (!ahead_.front().end_speed_known) {
-    if (auto r = settle_end_speeds(); !r) return Error{r.error()};
+    if (auto r = settle_end_speeds(); !r) return r.failure();
   }
   // The forward pass and the time line: after a stop the next segment starts on a period
   // boundary once the filters have brought the command to rest (exact stop).
@@ -195,8 +195,8 @@ Expected<bool> FeedPlanner::next(PlannedSegment& out) {
       c = SCurve::plan(g.length, v0_, v1, e.limits);
     }
     if (!c) {
-      return Error{fmt::format("{}:{}: error: no feed profile fits this block (speed {} -> {} over {})", source_.file(),
-                               g.line, v0_, v1, g.length)};
+      return Error::at(source_.file(), {g.line, 0},
+                       fmt::format("no feed profile fits this block (speed {} -> {} over {})", v0_, v1, g.length));
     }
     out.profile = *c;
     duration = c->duration();
@@ -204,10 +204,10 @@ Expected<bool> FeedPlanner::next(PlannedSegment& out) {
   }
   clock_ += duration;
   if (clock_ > options_.longest_motion_s) {  // F0.00001 or G4 P1e9: a prediction of years
-    return Error{
-        fmt::format("{}:{}: error: the program's motion lasts longer than {:g} h by this block ({:.4g} s "
-                    "of it); is its feed or dwell what was meant?",
-                    source_.file(), g.line, options_.longest_motion_s / 3600, duration)};
+    return Error::at(source_.file(), {g.line, 0},
+                     fmt::format("the program's motion lasts longer than {:g} h by this block ({:.4g} s "
+                                 "of it); is its feed or dwell what was meant?",
+                                 options_.longest_motion_s / 3600, duration));
   }
   const bool last = ahead_.size() == 1 && source_done_;
   if (g.stop_at_end || v0_ == 0) {

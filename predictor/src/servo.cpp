@@ -125,7 +125,7 @@ Expected<std::optional<DriveParameters>> drive_parameters(const kin::Machine& m,
   const std::string prefix = fmt::format("axes.{}.servo.", kin::kAxisLetters[axis]);
   DriveParameters p;
   auto fail = [&](const kin::ServoValue& v, const std::string& what) {
-    return Error{fmt::format("{}:{}:{}: error: {}{}: {}", m.file, v.begin.line, v.begin.column, prefix, v.name, what)};
+    return Error::at(m.file, {v.begin.line, v.begin.column}, fmt::format("{}{}: {}", prefix, v.name, what));
   };
   for (const kin::ServoValue& v : t.values) {
     const Key* k = find_key(v.name);
@@ -160,8 +160,8 @@ Expected<std::optional<DriveParameters>> drive_parameters(const kin::Machine& m,
   }
   for (const Key& k : kKeys) {
     if (k.required && applies(k, rotary) && !t.find(k.name)) {
-      return Error{
-          fmt::format("{}: error: {}{}: missing ({})", m.file, prefix, k.name, rotary ? k.unit_rotary : k.unit_linear)};
+      return Error::at(m.file, {},
+                       fmt::format("{}{}: missing ({})", prefix, k.name, rotary ? k.unit_rotary : k.unit_linear));
     }
   }
   if (const kin::ServoValue* s = t.find("static_friction"); s && p.static_friction < p.coulomb_friction) {

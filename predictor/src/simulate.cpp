@@ -26,15 +26,15 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
     passes = std::max(passes, static_cast<std::size_t>(pass) + 1);
     report(pass, move);
   });
-  if (!plan) return Error{plan.error()};
+  if (!plan) return plan.failure();
   const JointVector start = source.start();
   std::array<std::optional<AxisServo>, kin::kAxisCount> drives;
   for (int k = 0; k < kin::kAxisCount; ++k) {
     if (!m.has_axis[k]) continue;
     auto p = drive_parameters(m, k);
-    if (!p) return Error{p.error()};
+    if (!p) return p.failure();
     if (!*p) continue;
-    if (auto runs = check_drive_settles(m, k, **p); !runs) return Error{runs.error()};
+    if (auto runs = check_drive_settles(m, k, **p); !runs) return runs.failure();
     drives[k].emplace(**p, m.interpolator, start[k], kin::is_rotary(k));
   }
   SimulationSummary summary;
@@ -66,10 +66,10 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   auto diverged = [&]() -> Error {
     int axis = 0;
     while (axis + 1 < kin::kAxisCount && std::isfinite(s.actual[axis])) ++axis;
-    return Error{
-        fmt::format("{}:{}: error: the predicted motion of axis {} is not a number from t = {:.3f} s on: the "
-                    "drive model diverges; check axes.{}.servo ('ndcomp machine check {}')",
-                    program.file, s.line, kin::kAxisLetters[axis], s.t, kin::kAxisLetters[axis], m.file)};
+    return Error::at(program.file, {s.line, 0},
+                     fmt::format("the predicted motion of axis {} is not a number from t = {:.3f} s on: the "
+                                 "drive model diverges; check axes.{}.servo ('ndcomp machine check {}')",
+                                 kin::kAxisLetters[axis], s.t, kin::kAxisLetters[axis], m.file));
   };
   const auto settle = static_cast<std::size_t>(options.max_settle_s / m.interpolator.period_s);
   Interpolator ip(m, *plan);

@@ -36,7 +36,7 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
     r.line.push_back(s.line);
     r.following.push_back(s.command - s.actual);
   });
-  if (!measured) return Error{measured.error()};
+  if (!measured) return measured.failure();
   r.measured = std::move(*measured);
   r.along = places_along(ideal, r.measured.estimate);
   r.source = "predicted on " + m.name;
@@ -47,11 +47,11 @@ Expected<Run> predict(const nc::Program& program, const nc::Toolpath& tp, const 
 Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const nc::Program& program,
                          const nc::Toolpath& tp, const est::IdealPath& ideal) {
   auto actual = kin::trace_poses(trace, m, false);
-  if (!actual) return Error{actual.error()};
+  if (!actual) return actual.failure();
   auto command = kin::trace_poses(trace, m, true);
-  if (!command) return Error{command.error()};
+  if (!command) return command.failure();
   auto path = pred::build_path(program, tp, m);
-  if (!path) return Error{path.error()};
+  if (!path) return path.failure();
   const std::vector<std::size_t> rows = comp::log_feed_rows(trace, m, *path, pred::programmed_path(m, *path),
                                                             command->tips, comp::LogCheck{}.path_tolerance_mm);
   bool axes = true;  // every axis of the machine in both sides' columns
@@ -73,10 +73,11 @@ Expected<Run> from_trace(const kin::Trace& trace, const kin::Machine& m, const n
     r.following.push_back(f);
   }
   if (samples.actual.size() < 2) {
-    return Error{fmt::format("{}: error: {} samples outside the rapid moves of {}, at least 2 needed", trace.file,
-                             samples.actual.size(), program.file)};
+    return Error::at(trace.file, {},
+                     fmt::format("{} samples outside the rapid moves of {}, at least 2 needed", samples.actual.size(),
+                                 program.file));
   }
-  if (auto moves = est::require_motion(samples, trace.file); !moves) return Error{moves.error()};
+  if (auto moves = est::require_motion(samples, trace.file); !moves) return moves.failure();
   r.measured = comp::measure_samples(ideal, std::move(samples), trace.t.back() - trace.t.front());
   r.along = places_along(ideal, r.measured.estimate);
   r.source = "measured: " + trace.file;

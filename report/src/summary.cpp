@@ -8,16 +8,11 @@
 namespace ndcomp::report {
 namespace {
 
-struct Where {
-  std::size_t line = 1, column = 1;
-};
-
-Where where(std::string_view text, std::size_t byte) {
+/// The line and column of a byte of the text (a summary is at most an input's size: 32-bit).
+SourceLocation where(std::string_view text, std::size_t byte) {
   const std::string_view before = text.substr(0, std::min(byte, text.size()));
-  Where w;
-  w.line = static_cast<std::size_t>(std::count(before.begin(), before.end(), '\n')) + 1;
-  w.column = before.size() - (before.rfind('\n') + 1) + 1;  // npos + 1 is 0
-  return w;
+  return {static_cast<std::uint32_t>(std::count(before.begin(), before.end(), '\n') + 1),
+          static_cast<std::uint32_t>(before.size() - (before.rfind('\n') + 1) + 1)};  // npos + 1 is 0
 }
 
 /// The byte where the nesting first exceeds `limit`, outside strings; npos where it never does.
@@ -90,20 +85,18 @@ std::optional<std::string> shape_error(const nlohmann::json& s) {
 
 Expected<nlohmann::json> read_compensation_summary(const std::string& file, std::string_view text) {
   if (const std::size_t deep = too_deep(text, kMaxSummaryDepth); deep != std::string_view::npos) {
-    const Where w = where(text, deep);
-    return Error{
-        fmt::format("{}:{}:{}: error: JSON nested deeper than {} levels", file, w.line, w.column, kMaxSummaryDepth)};
+    return Error::at(file, where(text, deep), fmt::format("JSON nested deeper than {} levels", kMaxSummaryDepth));
   }
   nlohmann::json summary;
   try {
     summary = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    const Where w = where(text, e.byte > 0 ? e.byte - 1 : 0);  // nlohmann counts bytes from 1
-    return Error{fmt::format("{}:{}:{}: error: not JSON: {}", file, w.line, w.column, e.what())};
+    return Error::at(file, where(text, e.byte > 0 ? e.byte - 1 : 0),  // nlohmann counts bytes from 1
+                     fmt::format("not JSON: {}", e.what()));
   } catch (const nlohmann::json::exception& e) {  // a number out of range (1e888) has no place
-    return Error{fmt::format("{}: error: not JSON: {}", file, e.what())};
+    return Error::at(file, {}, fmt::format("not JSON: {}", e.what()));
   }
-  if (const auto wrong = shape_error(summary)) return Error{fmt::format("{}: error: {}", file, *wrong)};
+  if (const auto wrong = shape_error(summary)) return Error::at(file, {}, *wrong);
   return summary;
 }
 

@@ -104,7 +104,7 @@ Expected<MeasuredRun> measured(const std::string& log, const std::string& progra
   const test::Resolved r = test::run(program);
   EXPECT_TRUE(r.ok()) << r.messages();
   auto trace = kin::read_trace("log.csv", log, {});
-  if (!trace) return Error{trace.error()};
+  if (!trace) return trace.failure();
   return measured_run(*trace, machine(), r.parsed.program, r.tp(), check);
 }
 

@@ -321,16 +321,21 @@ TEST(Interpolator, RefusesWhatTheMachineCannotDo) {
   struct Case {
     const char* text;
     const char* message;
+    std::uint32_t line;  // of the block the error is located at (0: the program as a whole)
   };
-  for (const Case& c : {Case{"G21 G90 G95 G01 X10 F0.1\n", "test.nc:1: error: feed per revolution (G95)"},
-                        Case{"G21 G90 G01 X400 F100\n", "test.nc:1: error: X 400.0000 mm is outside its limits"},
-                        Case{"G21 G90\nG01 X1 C30 F100\n", "the program moves C, which machine ab-table"},
-                        Case{"G21 G90\nG01 A150 F100\n", "test.nc:2: error: A 150.0000 deg is outside its limits"}}) {
+  for (const Case& c :
+       {Case{"G21 G90 G95 G01 X10 F0.1\n", "test.nc:1: error: feed per revolution (G95)", 1},
+        Case{"G21 G90 G01 X400 F100\n", "test.nc:1: error: X 400.0000 mm is outside its limits", 1},
+        Case{"G21 G90\nG01 X1 C30 F100\n", "test.nc: error: the program moves C, which machine ab-table", 0},
+        Case{"G21 G90\nG01 A150 F100\n", "test.nc:2: error: A 150.0000 deg is outside its limits", 2}}) {
     test::Resolved r = test::run(c.text);
     ASSERT_TRUE(r.ok()) << r.messages();
     auto path = build_path(r.parsed.program, r.tp(), m);
     ASSERT_FALSE(path) << c.text;
     EXPECT_NE(path.error().find(c.message), std::string::npos) << path.error();
+    // The place is kept as data, not only in the text.
+    EXPECT_EQ(path.failure().diagnostic().file, "test.nc") << c.text;
+    EXPECT_EQ(path.failure().diagnostic().location.line, c.line) << c.text;
   }
 }
 
