@@ -23,8 +23,9 @@ void ReadOptions::add_to(CLI::App& app) {
   app.add_option("--arc-tolerance", arc_tolerance_mm,
                  "Allowed difference of an arc's end and start radius [mm] (also 0.1 % of the "
                  "radius); default 0.0283 mm in G21 and 0.00283 in in G20, as LinuxCNC")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--max-errors", max_errors, "Stop after this many errors")->check(CLI::PositiveNumber);
+      ->check(checked_by(&nc::ResolveOptions::arc_radius_tolerance_mm));
+  app.add_option("--max-errors", max_errors, "Stop after this many errors")
+      ->check(checked_by(&nc::ResolveOptions::max_errors));
   app.add_option("--subroutine-path", subroutine_path,
                  "Folders (':' between them) where `o<name> call` finds name.ngc when the program does not "
                  "define it, in order, then the program's own folder (LinuxCNC's SUBROUTINE_PATH)");
@@ -35,7 +36,7 @@ void ReadOptions::add_to(CLI::App& app) {
       ->check(CLI::ExistingFile);
   app.add_option("--max-moves", max_moves,
                  "Refuse a program that expands to more moves than this (subprogram repeats, canned-cycle pecks)")
-      ->check(CLI::PositiveNumber)
+      ->check(checked_by(&nc::ResolveOptions::max_moves))
       ->capture_default_str();
 }
 

@@ -3,8 +3,11 @@
 // common to every command that reads NC text, exit codes.
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "ndcomp/core/files.hpp"
@@ -59,8 +62,16 @@ CLI::Validator checked_by(T Options::*field, double to_field = 1) {
       [field, to_field](std::string& text) -> std::string {
         double value = 0;
         if (!CLI::detail::lexical_cast(text, value)) return "not a number: " + text;
+        value *= to_field;
+        if constexpr (std::is_integral_v<T>) {  // a count: whole, and within its type
+          if (value != std::floor(value)) return "not a whole number: " + text;
+          if (value < static_cast<double>(std::numeric_limits<T>::min()) ||
+              value > static_cast<double>(std::numeric_limits<T>::max())) {
+            return text + " is out of range";
+          }
+        }
         Options o;
-        o.*field = static_cast<T>(value * to_field);
+        o.*field = static_cast<T>(value);
         const std::optional<std::string> why = o.invalid();
         return why ? *why : std::string();
       },

@@ -74,7 +74,7 @@ Runner add_estimate_command(CLI::App& app) {
                 "One transform for the whole path: the form error of the "
                 "finished contour, for every sample");
   cmd->add_option("--delta-max", o->delta_max, "Chord error of the ideal path's densification [mm]")
-      ->check(CLI::Range(1e-7, 1.0))
+      ->check(checked_by(&pred::DensifyOptions::chord_mm))
       ->capture_default_str();
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal, no table on stderr");
   o->read.add_to(*cmd);

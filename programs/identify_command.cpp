@@ -130,7 +130,7 @@ Runner add_identify_command(CLI::App& app) {
   cmd->add_option("--starts", o->starts,
                   "Starting points of the fit (the file's values, then "
                   "scaled by 0.5, 2, 0.75, 1.5)")
-      ->check(CLI::Range(1, 5))
+      ->check(checked_by(&pred::IdentifyOptions::starts))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print the fit as JSON (schema in the README)");
   cmd->add_flag("--quiet,-q", o->quiet, "No progress bar on a terminal");

@@ -63,11 +63,11 @@ Runner add_testpiece_command(CLI::App& app) {
                 "Tool-tip coordinates under G43.4 with G94 feed "
                 "(default: axis coordinates with G93 inverse time)");
   cmd->add_option("--feed", o->program.feed_mm_per_min, "Tool tip feed [mm/min]")
-      ->check(CLI::PositiveNumber)
+      ->check(checked_by(&testpiece::ProgramOptions::feed_mm_per_min))
       ->capture_default_str();
   cmd->add_option("--chord-tolerance", o->program.chord_tolerance_mm,
                   "Largest deviation of the tool tip path from the chord between blocks [mm]")
-      ->check(CLI::Range(1e-6, 1.0))
+      ->check(checked_by(&testpiece::ProgramOptions::chord_tolerance_mm))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Output program ('-' for standard output)")->required();
   cmd->add_option("--write-ideal", o->ideal,

@@ -13,6 +13,7 @@
 #include "error_profile.hpp"
 #include "junction_guard.hpp"
 #include "ndcomp/compensator/measured.hpp"
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/estimator/estimate.hpp"
 #include "ndcomp/predictor/path.hpp"
@@ -132,29 +133,27 @@ const char* to_string(Termination t) {
 }
 
 std::optional<std::string> CompensateOptions::invalid() const {
-  if (max_iterations < 0) return fmt::format("max_iterations {} should be >= 0", max_iterations);
-  if (!(tolerance_mm >= 0)) return fmt::format("tolerance_mm {} should be >= 0", tolerance_mm);
-  if (!(gain > 0 && gain <= 1.5)) return fmt::format("gain {} should be in (0, 1.5]", gain);
-  if (!(accept_worse_ratio >= 1)) return fmt::format("accept_worse_ratio {} should be >= 1", accept_worse_ratio);
-  if (!(min_gain_share > 0 && min_gain_share <= 1))
-    return fmt::format("min_gain_share {} should be in (0, 1]", min_gain_share);
-  if (!(cap_mm > 0)) return fmt::format("cap_mm {} should be > 0", cap_mm);
-  if (!(cap_rad > 0)) return fmt::format("cap_rad {} should be > 0", cap_rad);
-  if (limit_halvings < 0) return fmt::format("limit_halvings {} should be >= 0", limit_halvings);
-  if (!(turn_gain >= 0)) return fmt::format("turn_gain {} should be >= 0", turn_gain);
-  if (!(turn_damping > 0)) return fmt::format("turn_damping {} should be > 0", turn_damping);
-  if (!(smoothing_mm > 0)) return fmt::format("smoothing_mm {} should be > 0", smoothing_mm);
-  if (!(insert_tolerance_mm >= 0)) return fmt::format("insert_tolerance_mm {} should be >= 0", insert_tolerance_mm);
-  if (!(insert_spacing_mm > 0)) return fmt::format("insert_spacing_mm {} should be > 0", insert_spacing_mm);
+  if (max_iterations < 0) return out_of_range("max_iterations", max_iterations, ">= 0");
+  if (!(tolerance_mm >= 0)) return out_of_range("tolerance_mm", tolerance_mm, ">= 0");
+  if (!(gain > 0 && gain <= 1.5)) return out_of_range("gain", gain, "in (0, 1.5]");
+  if (!(accept_worse_ratio >= 1)) return out_of_range("accept_worse_ratio", accept_worse_ratio, ">= 1");
+  if (!(min_gain_share > 0 && min_gain_share <= 1)) return out_of_range("min_gain_share", min_gain_share, "in (0, 1]");
+  if (!(cap_mm > 0)) return out_of_range("cap_mm", cap_mm, "> 0");
+  if (!(cap_rad > 0)) return out_of_range("cap_rad", cap_rad, "> 0");
+  if (limit_halvings < 0) return out_of_range("limit_halvings", limit_halvings, ">= 0");
+  if (!(turn_gain >= 0)) return out_of_range("turn_gain", turn_gain, ">= 0");
+  if (!(turn_damping > 0)) return out_of_range("turn_damping", turn_damping, "> 0");
+  if (!(smoothing_mm > 0)) return out_of_range("smoothing_mm", smoothing_mm, "> 0");
+  if (!(insert_tolerance_mm >= 0)) return out_of_range("insert_tolerance_mm", insert_tolerance_mm, ">= 0");
+  if (!(insert_spacing_mm > 0)) return out_of_range("insert_spacing_mm", insert_spacing_mm, "> 0");
   if (!(junction_speed_share >= 0 && junction_speed_share <= 1)) {
-    return fmt::format("junction_speed_share {} should be in [0, 1]", junction_speed_share);
+    return out_of_range("junction_speed_share", junction_speed_share, "in [0, 1]");
   }
-  if (max_junction_rounds < 0) return fmt::format("max_junction_rounds {} should be >= 0", max_junction_rounds);
-  if (!(never_worse.max_mm >= 0)) return fmt::format("never_worse.max_mm {} should be >= 0", never_worse.max_mm);
-  if (!(never_worse.rms_share >= 0))
-    return fmt::format("never_worse.rms_share {} should be >= 0", never_worse.rms_share);
+  if (max_junction_rounds < 0) return out_of_range("max_junction_rounds", max_junction_rounds, ">= 0");
+  if (!(never_worse.max_mm >= 0)) return out_of_range("never_worse.max_mm", never_worse.max_mm, ">= 0");
+  if (!(never_worse.rms_share >= 0)) return out_of_range("never_worse.rms_share", never_worse.rms_share, ">= 0");
   if (!(never_worse.orientation_rad >= 0)) {
-    return fmt::format("never_worse.orientation_rad {} should be >= 0", never_worse.orientation_rad);
+    return out_of_range("never_worse.orientation_rad", never_worse.orientation_rad, ">= 0");
   }
   return std::nullopt;
 }
@@ -448,7 +447,7 @@ struct Programmed {
 };
 Expected<Programmed> programmed_of(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                    const CompensateOptions& options) {
-  if (auto why = options.invalid()) throw std::invalid_argument("CompensateOptions: " + *why);
+  require_valid(options, "CompensateOptions");
   auto path = pred::build_path(program, tp, m);
   if (!path) return path.failure();
   Programmed out{std::move(*path), {}};

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "ndcomp/compensator/compensate.hpp"
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/predictor/path.hpp"
 
@@ -174,12 +175,11 @@ std::vector<std::size_t> walked_feed_rows(const std::vector<Leg>& legs, const st
 }  // namespace
 
 std::optional<std::string> LogCheck::invalid() const {
-  if (!(path_tolerance_mm > 0)) return fmt::format("path_tolerance_mm {} should be > 0", path_tolerance_mm);
-  if (!(min_coverage >= 0 && min_coverage <= 1))
-    return fmt::format("min_coverage {} should be in [0, 1]", min_coverage);
+  if (!(path_tolerance_mm > 0)) return out_of_range("path_tolerance_mm", path_tolerance_mm, "> 0");
+  if (!(min_coverage >= 0 && min_coverage <= 1)) return out_of_range("min_coverage", min_coverage, "in [0, 1]");
   if (!(period_tolerance >= 0 && period_tolerance < 1))
-    return fmt::format("period_tolerance {} should be in [0, 1)", period_tolerance);
-  if (!(max_lag_s > 0)) return fmt::format("max_lag_s {} should be > 0", max_lag_s);
+    return out_of_range("period_tolerance", period_tolerance, "in [0, 1)");
+  if (!(max_lag_s > 0)) return out_of_range("max_lag_s", max_lag_s, "> 0");
   return std::nullopt;
 }
 
@@ -248,7 +248,7 @@ est::ToolSamples samples_at(const kin::TracePoses& command, const kin::TracePose
 
 Expected<MeasuredRun> measured_run(const kin::Trace& log, const kin::Machine& m, const nc::Program& program,
                                    const nc::Toolpath& tp, const LogCheck& check) {
-  if (auto why = check.invalid()) throw std::invalid_argument("LogCheck: " + *why);
+  require_valid(check, "LogCheck");
   MeasuredRun out;
   out.rows = log.size();
   if (log.size() < 2) return Error::at(log.file, {}, fmt::format("{} rows in the log, at least 2 needed", log.size()));

@@ -8,6 +8,7 @@
 #include <limits>
 #include <unordered_set>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/text.hpp"
 
 namespace ndcomp {
@@ -98,6 +99,7 @@ std::optional<std::size_t> CsvTable::column(std::string_view name) const {
 }
 
 CsvResult parse_csv(const std::string& file, std::string_view text, const CsvOptions& o) {
+  require_valid(o, "CsvOptions");
   CsvResult result;
   Diagnostics d(file, o.max_errors);
   CsvTable t;
@@ -177,6 +179,11 @@ CsvResult parse_csv(const std::string& file, std::string_view text, const CsvOpt
   result.diagnostics = d.items();
   if (!d.has_errors()) result.table = std::move(t);
   return result;
+}
+
+std::optional<std::string> CsvOptions::invalid() const {
+  if (max_errors < 1) return out_of_range("max_errors", static_cast<double>(max_errors), ">= 1");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "ndcomp/core/expected.hpp"
+#include "ndcomp/core/options.hpp"
 
 namespace ndcomp {
 
@@ -58,6 +59,10 @@ Error& Error::note(std::string context) & {
   text_ += "\nnote: " + context;
   notes_.push_back(std::move(context));
   return *this;
+}
+
+std::string out_of_range(const char* field, double value, const char* range) {
+  return fmt::format("{} {} should be {}", field, value, range);
 }
 
 }  // namespace ndcomp

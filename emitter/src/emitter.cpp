@@ -12,6 +12,7 @@
 
 #include "ndcomp/core/axes.hpp"
 #include "ndcomp/core/memory.hpp"
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::emit {
@@ -320,6 +321,7 @@ std::string format_number(double value, const NumberStyle& style) {
 }
 
 std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& options) {
+  require_valid(options, "EmitOptions");
   // Edits made in program order (the usual case) are used as they are; others are sorted.
   auto in_order = [](const auto& items, auto key) {
     auto sorted = items;
@@ -396,6 +398,11 @@ std::string emit(const Program& p, const ProgramEdit& edit, const EmitOptions& o
   }
   out.append(p.source, cursor, std::string::npos);
   return out;
+}
+
+std::optional<std::string> EmitOptions::invalid() const {
+  if (min_decimals < 0 || min_decimals > 9) return out_of_range("min_decimals", min_decimals, "in [0, 9]");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::emit

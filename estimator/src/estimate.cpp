@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/text.hpp"
 #include "ndcomp/core/units.hpp"
 
@@ -139,6 +140,7 @@ double arc_estimate(const Vec3& before, const Vec3& command, const Vec3& after, 
 }
 
 Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOptions& options) {
+  require_valid(options, "EstimateOptions");
   const std::size_t n = s.actual.size();
   Estimate out;
   out.samples.resize(n);
@@ -241,5 +243,7 @@ Expected<void> require_motion(const ToolSamples& s, const std::string& file) {
   }
   return {};
 }
+
+std::optional<std::string> EstimateOptions::invalid() const { return zone.invalid(); }
 
 }  // namespace ndcomp::est

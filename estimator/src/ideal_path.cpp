@@ -4,11 +4,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
+
+#include "ndcomp/core/options.hpp"
 
 namespace ndcomp::est {
 
 IdealPath::IdealPath(const std::vector<Vec3>& points, const std::vector<Vec3>& axes, const IdealPathOptions& options,
                      const std::vector<std::size_t>& breaks) {
+  require_valid(options, "IdealPathOptions");
   // Points in order without repeats, cut into pieces at corners and breaks.
   std::vector<std::size_t> kept;
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -288,6 +292,14 @@ Foot IdealPath::foot_near(const Vec3& p, const Foot& previous) const {
   const Foot f = follow(p, previous);
   const Foot g = nearest(p, f.distance);
   return g.distance < f.distance ? g : f;
+}
+
+std::optional<std::string> IdealPathOptions::invalid() const {
+  if (!(corner_angle_rad > 0 && corner_angle_rad <= std::numbers::pi)) {
+    return out_of_range("corner_angle_rad", corner_angle_rad, "in (0, pi]");
+  }
+  if (!(same_point_mm >= 0)) return out_of_range("same_point_mm", same_point_mm, ">= 0");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::est

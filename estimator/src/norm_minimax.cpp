@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ndcomp/core/options.hpp"
+#include "ndcomp/estimator/minimax.hpp"
+
 namespace ndcomp::est {
 namespace {
 
@@ -367,6 +370,7 @@ NormMinimax minimize_in_full(const std::vector<NormTerm>& terms, const NormMinim
 
 NormMinimax minimize_max_norm(const std::vector<NormTerm>& terms, const NormMinimaxOptions& options,
                               const NormMinimax* start) {
+  require_valid(options, "NormMinimaxOptions");
   if (terms.empty() || terms.front().b.cols() == 0) return minimize_in_full(terms, options, start);
   const Square basis = determined_directions(terms, options.undetermined_gain);
   const Eigen::Index n = terms.front().b.cols();
@@ -380,6 +384,29 @@ NormMinimax minimize_max_norm(const std::vector<NormTerm>& terms, const NormMini
   NormMinimax out = minimize_in_full(reduced, options, start);
   out.y = basis * out.y;  // no direction left: y = 0, and the bound is the value
   return out;
+}
+
+std::optional<std::string> NormMinimaxOptions::invalid() const {
+  if (!(radius > 0)) return out_of_range("radius", radius, "> 0");
+  if (!(undetermined_gain >= 0)) return out_of_range("undetermined_gain", undetermined_gain, ">= 0");
+  if (!(gap > 0)) return out_of_range("gap", gap, "> 0");
+  if (!(barrier_growth > 1)) return out_of_range("barrier_growth", barrier_growth, "> 1");
+  if (!(polish_gap >= 0)) return out_of_range("polish_gap", polish_gap, ">= 0");
+  if (!(warm_slack > 0)) return out_of_range("warm_slack", warm_slack, "> 0");
+  if (max_newton_steps < 0) return out_of_range("max_newton_steps", max_newton_steps, ">= 0");
+  return std::nullopt;
+}
+
+std::optional<std::string> MinimaxOptions::invalid() const {
+  if (!(certificate > 0)) return out_of_range("certificate", certificate, "> 0");
+  if (!(initial_radius > 0)) return out_of_range("initial_radius", initial_radius, "> 0");
+  if (!(max_radius >= initial_radius)) return out_of_range("max_radius", max_radius, ">= initial_radius");
+  if (max_steps < 1) return out_of_range("max_steps", max_steps, ">= 1");
+  if (!(sufficient_decrease > 0 && sufficient_decrease < 1)) {
+    return out_of_range("sufficient_decrease", sufficient_decrease, "in (0, 1)");
+  }
+  if (!(shortest_step > 0 && shortest_step < 1)) return out_of_range("shortest_step", shortest_step, "in (0, 1)");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::est

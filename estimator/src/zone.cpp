@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/estimator/minimax.hpp"
 #include "ndcomp/estimator/norm_minimax.hpp"
 
@@ -34,7 +35,9 @@ Eigen::Matrix3d drot(int axis, double a) {
 Eigen::Matrix3d RigidTransform::rotation() const { return rot_z(rz) * rot_y(ry) * rot_x(rx); }
 
 MinimumZone::MinimumZone(const IdealPath& path, const ZoneOptions& options)
-    : path_(path), options_(options), scale_(std::max(1.0, path.radius())), pushed_(path) {}
+    : path_(path), options_(options), scale_(std::max(1.0, path.radius())), pushed_(path) {
+  require_valid(options, "ZoneOptions");
+}
 
 RigidTransform MinimumZone::from(const double* x) const {
   // Rotation about the path's centre c0, then T: M c = R (c - c0) + c0 + T.
@@ -455,6 +458,14 @@ void MinimumZone::solve(int rounds) {
   xi_ = 0;
   const Pose o = pose(x_.data());
   for (Sample& s : samples_) xi_ = std::max(xi_, evaluate(s, o));
+}
+
+std::optional<std::string> ZoneOptions::invalid() const {
+  if (!(tolerance_mm >= 0)) return out_of_range("tolerance_mm", tolerance_mm, ">= 0");
+  if (!(certificate_mm > 0)) return out_of_range("certificate_mm", certificate_mm, "> 0");
+  if (!(accuracy_mm >= 0)) return out_of_range("accuracy_mm", accuracy_mm, ">= 0");
+  if (max_support < 1) return out_of_range("max_support", static_cast<double>(max_support), ">= 1");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::est

@@ -12,6 +12,7 @@
 #include <unsupported/Eigen/AutoDiff>
 #include <vector>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::kin {
@@ -276,6 +277,7 @@ Eigen::Matrix<double, 6, kAxisCount> jacobian(const Machine& m, const JointVecto
 
 Expected<InverseSolution> inverse(const Machine& m, const ToolPose& target, const JointVector& previous,
                                   const InverseOptions& options) {
+  require_valid(options, "InverseOptions");
   if (!target.tip.allFinite() || !target.axis.allFinite() || !previous.allFinite()) {
     return Error{"tool pose or previous pose has a non-finite coordinate"};
   }
@@ -392,6 +394,16 @@ Expected<InverseSolution> inverse(const Machine& m, const ToolPose& target, cons
     }
   }
   return best;
+}
+
+std::optional<std::string> InverseOptions::invalid() const {
+  if (!(singular_tolerance_rad > 0 && singular_tolerance_rad < 0.1)) {
+    return out_of_range("singular_tolerance_rad", singular_tolerance_rad, "in (0, 0.1)");
+  }
+  if (!(std::isnan(tool_length_mm) || std::isfinite(tool_length_mm))) {
+    return out_of_range("tool_length_mm", tool_length_mm, "finite (or NaN: the machine file's)");
+  }
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::kin

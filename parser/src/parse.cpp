@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "ndcomp/core/memory.hpp"
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/text.hpp"
 #include "ndcomp/parser/program.hpp"
 
@@ -909,6 +910,7 @@ bool ParseResult::ok() const {
 }
 
 ParseResult parse(std::string file, std::string source, const ParseOptions& options) {
+  require_valid(options, "ParseOptions");
   ParseResult result;
   result.program.file = std::move(file);
   result.program.source = std::move(source);
@@ -916,6 +918,11 @@ ParseResult parse(std::string file, std::string source, const ParseOptions& opti
   Parser(result.program, diagnostics, options).run();
   result.diagnostics = diagnostics.items();
   return result;
+}
+
+std::optional<std::string> ParseOptions::invalid() const {
+  if (max_errors < 1) return out_of_range("max_errors", static_cast<double>(max_errors), ">= 1");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::nc

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "ndcomp/core/memory.hpp"
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/parser/geometry.hpp"
 #include "resolver.hpp"
 
@@ -774,7 +775,28 @@ bool ResolveResult::ok() const {
 }
 
 ResolveResult resolve(const Program& program, const ResolveOptions& options) {
+  require_valid(options, "ResolveOptions");
   return detail::Resolver(program, options).run();
+}
+
+std::optional<std::string> ResolveOptions::invalid() const {
+  if (!(integer_unit > 0)) return out_of_range("integer_unit", integer_unit, "> 0");
+  if (tool_offset_sign != 1 && tool_offset_sign != -1)
+    return out_of_range("tool_offset_sign", tool_offset_sign, "1 or -1");
+  if (!(arc_radius_tolerance_mm > 0)) return out_of_range("arc_radius_tolerance_mm", arc_radius_tolerance_mm, "> 0");
+  if (!(arc_radius_tolerance_inch > 0)) {
+    return out_of_range("arc_radius_tolerance_inch", arc_radius_tolerance_inch, "> 0");
+  }
+  if (!(arc_radius_tolerance_rel >= 0))
+    return out_of_range("arc_radius_tolerance_rel", arc_radius_tolerance_rel, ">= 0");
+  if (max_subprogram_depth < 1) return out_of_range("max_subprogram_depth", max_subprogram_depth, ">= 1");
+  if (max_oword_depth < 1) return out_of_range("max_oword_depth", max_oword_depth, ">= 1");
+  if (max_executed_blocks < 1) {
+    return out_of_range("max_executed_blocks", static_cast<double>(max_executed_blocks), ">= 1");
+  }
+  if (max_moves < 1) return out_of_range("max_moves", static_cast<double>(max_moves), ">= 1");
+  if (max_errors < 1) return out_of_range("max_errors", static_cast<double>(max_errors), ">= 1");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::nc

@@ -10,6 +10,7 @@
 #include <limits>
 #include <mutex>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::pred {
@@ -354,6 +355,7 @@ const std::vector<std::string_view>& default_fit_keys() {
 }
 
 Expected<Identification> identify(const kin::Machine& m, const kin::Trace& log, const IdentifyOptions& options) {
+  require_valid(options, "IdentifyOptions");
   std::vector<std::string_view> keys(options.keys.begin(), options.keys.end());
   if (keys.empty()) keys = default_fit_keys();
   for (const std::string_view key : keys) {
@@ -487,6 +489,14 @@ std::string updated_machine_text(const std::string& text, const kin::Machine& m,
   std::string out = text;
   for (const Edit& e : edits) out.replace(e.begin, e.end - e.begin, e.replacement);
   return out;
+}
+
+std::optional<std::string> IdentifyOptions::invalid() const {
+  if (starts < 1 || starts > 5)
+    return out_of_range("starts", starts, "in [1, 5] (the file's values and four scalings)");
+  if (max_iterations < 1) return out_of_range("max_iterations", max_iterations, ">= 1");
+  if (!(robust_scale > 0)) return out_of_range("robust_scale", robust_scale, "> 0");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::pred

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/kinematics/kinematics.hpp"
 #include "ndcomp/parser/geometry.hpp"
@@ -157,6 +158,7 @@ Error no_feed_moves(const std::string& file) {
 }
 
 ProgrammedPath programmed_path(const kin::Machine& m, const Path& path, const DensifyOptions& options) {
+  require_valid(options, "DensifyOptions");
   ProgrammedPath out;
   kin::ToolPose last = kin::forward(m, path.start, path.segments.empty() ? m.tool_length_mm : path.segments[0].tool_mm);
   bool in_feed_run = false;
@@ -473,6 +475,13 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp, co
     if (!*more) return path;
     path.segments.push_back(std::move(g));
   }
+}
+
+std::optional<std::string> DensifyOptions::invalid() const {
+  // Finer than 1e-7 mm the densified path would hold billions of points for a metre of cut.
+  if (!(chord_mm >= 1e-7 && chord_mm <= 1)) return out_of_range("chord_mm", chord_mm, "in [1e-7, 1]");
+  if (!(chord_rad >= 1e-9 && chord_rad <= 0.1)) return out_of_range("chord_rad", chord_rad, "in [1e-9, 0.1]");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::pred

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 
+#include "ndcomp/core/options.hpp"
+
 namespace ndcomp::pred {
 namespace {
 
@@ -52,6 +54,7 @@ FeedPlanner::FeedPlanner(SegmentSource& source, const kin::Machine& m, FeedCuts 
       options_(options),
       timing_(plan_timing(m)),
       want_(std::max<std::size_t>(2, options.first_ahead)) {
+  require_valid(options, "PlannerOptions");
   // Room for one segment's look-ahead at least.
   const auto blocks = static_cast<std::size_t>(std::max(0, m.interpolator.lookahead_blocks));
   options_.max_ahead = std::max(options_.max_ahead, blocks + 2);
@@ -220,6 +223,12 @@ Expected<bool> FeedPlanner::next(PlannedSegment& out) {
   ++first_;
   if (bounded_ > 0) --bounded_;
   return true;
+}
+
+std::optional<std::string> PlannerOptions::invalid() const {
+  if (first_ahead < 1) return out_of_range("first_ahead", static_cast<double>(first_ahead), ">= 1");
+  if (!(longest_motion_s > 0)) return out_of_range("longest_motion_s", longest_motion_s, "> 0");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::pred

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <optional>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/predictor/drive_figures.hpp"
 #include "ndcomp/predictor/servo.hpp"
 
@@ -14,6 +15,7 @@ namespace ndcomp::pred {
 Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                                      const std::function<void(const kin::TraceSample&)>& sink,
                                      const SimulateOptions& options) {
+  require_valid(options, "SimulateOptions");
   // The path is built and planned as the interpolator reads it, once per pass of the feed
   // repairs and once more for the samples: a long program's path is never held whole.
   PathBuilder source(program, tp, m);
@@ -99,6 +101,11 @@ Expected<SimulationSummary> simulate(const nc::Program& program, const nc::Toolp
   }
   summary.duration_s = static_cast<double>(summary.samples - 1) * m.interpolator.period_s;
   return summary;
+}
+
+std::optional<std::string> SimulateOptions::invalid() const {
+  if (!(max_settle_s >= 0)) return out_of_range("max_settle_s", max_settle_s, ">= 0");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::pred

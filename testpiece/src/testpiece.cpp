@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/core/text.hpp"
 #include "ndcomp/core/units.hpp"
 
@@ -126,6 +127,7 @@ std::vector<kin::ToolPose> design_path(const TestPiece& piece, double clearance_
 }
 
 Expected<std::string> program(const TestPiece& piece, const kin::Machine& machine, const ProgramOptions& o) {
+  require_valid(o, "ProgramOptions");
   const std::vector<CurvePoint> points = sample(piece, o.chord_tolerance_mm);
   const int r1 = machine.rotary_axes[0], r2 = machine.rotary_axes[1];
   std::vector<kin::JointVector> joints;
@@ -227,7 +229,7 @@ Stroke stroke_of(const kin::Machine& m, int a) {
 }  // namespace
 
 Expected<std::string> excitation(const kin::Machine& machine, const ExcitationOptions& options) {
-  if (options.cycles < 1) return Error{fmt::format("{} cycles: at least 1", options.cycles)};
+  require_valid(options, "ExcitationOptions");
   std::vector<Stroke> strokes;
   for (int a = 0; a < kin::kAxisCount; ++a) {
     if (machine.has_axis[a]) strokes.push_back(stroke_of(machine, a));
@@ -264,6 +266,21 @@ Expected<std::string> excitation(const kin::Machine& machine, const ExcitationOp
   text += fmt::format("G21 G90 G94 G17 G40 G49 G80\nG00{}\n", centre);
   for (int c = 0; c < options.cycles; ++c) text += cycle;
   return text + "M30\n";
+}
+
+std::optional<std::string> ProgramOptions::invalid() const {
+  if (!(feed_mm_per_min > 0)) return out_of_range("feed_mm_per_min", feed_mm_per_min, "> 0");
+  if (!(chord_tolerance_mm >= 1e-6 && chord_tolerance_mm <= 1)) {
+    return out_of_range("chord_tolerance_mm", chord_tolerance_mm, "in [1e-6, 1]");
+  }
+  if (!(clearance_mm >= 0)) return out_of_range("clearance_mm", clearance_mm, ">= 0");
+  return std::nullopt;
+}
+
+std::optional<std::string> ExcitationOptions::invalid() const {
+  if (cycles < 1) return out_of_range("cycles", cycles, ">= 1");
+  if (!(cycle_s >= 0)) return out_of_range("cycle_s", cycle_s, ">= 0");
+  return std::nullopt;
 }
 
 }  // namespace ndcomp::testpiece

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 namespace ndcomp {
 namespace {
@@ -93,6 +94,14 @@ TEST(Csv, ErrorsAreBounded) {
   for (int i = 0; i < 10000; ++i) text += "0,bad\n";
   const CsvResult r = parse_csv("t.csv", text);
   EXPECT_EQ(r.diagnostics.size(), 21u);
+}
+
+TEST(Options, CsvRefusesOptionsItCannotUse) {
+  EXPECT_EQ(CsvOptions{}.invalid(), std::nullopt);
+  CsvOptions o;
+  o.max_errors = 0;
+  EXPECT_EQ(o.invalid(), "max_errors 0 should be >= 1");
+  EXPECT_THROW((void)parse_csv("t.csv", "a\n1\n", o), std::invalid_argument);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "test_support.hpp"
 
@@ -201,6 +202,14 @@ TEST(FormatNumber, Styles) {
   EXPECT_EQ(format_number(12.4, number_style("X10")), "12");
   EXPECT_EQ(format_number(0.25, number_style("X+.75")), "+.25");
   EXPECT_EQ(format_number(-0.00004, number_style("X1.0000")), "0.0000");
+}
+
+TEST(Options, EmitRefusesOptionsItCannotUse) {
+  EXPECT_EQ(EmitOptions{}.invalid(), std::nullopt);
+  EmitOptions o;
+  o.min_decimals = 10;
+  EXPECT_EQ(o.invalid(), "min_decimals 10 should be in [0, 9]");
+  EXPECT_THROW((void)emit(program("G0 X1\n"), ProgramEdit{}, o), std::invalid_argument);
 }
 
 }  // namespace

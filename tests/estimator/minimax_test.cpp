@@ -8,6 +8,11 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
+
+#include "ndcomp/estimator/estimate.hpp"
+#include "ndcomp/estimator/ideal_path.hpp"
+#include "ndcomp/estimator/zone.hpp"
 
 namespace ndcomp::est {
 namespace {
@@ -129,6 +134,33 @@ TEST(Minimax, SaysWhereItStoppedShort) {
     EXPECT_EQ(problem.accepted, 0);
     EXPECT_EQ(s.steps, 1);
   }
+}
+
+TEST(Options, TheEstimatorsOptionsNameTheFieldThatIsOutOfRange) {
+  EXPECT_EQ(MinimaxOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(NormMinimaxOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(ZoneOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(EstimateOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(IdealPathOptions{}.invalid(), std::nullopt);
+  MinimaxOptions m;
+  m.max_radius = 0.5;
+  EXPECT_EQ(m.invalid(), "max_radius 0.5 should be >= initial_radius");
+  NormMinimaxOptions n;
+  n.barrier_growth = 1;
+  EXPECT_EQ(n.invalid(), "barrier_growth 1 should be > 1");
+  EstimateOptions e;
+  e.zone.certificate_mm = 0;
+  EXPECT_EQ(e.invalid(), "certificate_mm 0 should be > 0");  // its zone's
+  IdealPathOptions i;
+  i.corner_angle_rad = 4;
+  EXPECT_EQ(i.invalid(), "corner_angle_rad 4 should be in (0, pi]");
+  // The entry points refuse them.
+  TermsProblem problem([](const SmallVector& x) { return ball_terms(x, kTetrahedron); });
+  EXPECT_THROW((void)minimize_max<SmallVector>(problem, SmallVector::Zero(3), m), std::invalid_argument);
+  EXPECT_THROW((void)minimize_max_norm(ball_terms(SmallVector::Zero(3), kTetrahedron), n), std::invalid_argument);
+  EXPECT_THROW(IdealPath({Vec3(0, 0, 0), Vec3(1, 0, 0)}, {}, i), std::invalid_argument);
+  const IdealPath line({Vec3(0, 0, 0), Vec3(1, 0, 0)}, {});
+  EXPECT_THROW(MinimumZone(line, e.zone), std::invalid_argument);
 }
 
 }  // namespace

@@ -7,8 +7,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include "ndcomp/core/units.hpp"
 
@@ -310,6 +312,18 @@ TEST(Kinematics, ReachOfTheAbTableAndTheForkHead) {
   EXPECT_TRUE(h.tip_min.isApprox(Eigen::Vector3d(hh.limits[kX].min, hh.limits[kY].min, hh.limits[kZ].min - below)));
   EXPECT_TRUE(h.tip_max.isApprox(Eigen::Vector3d(hh.limits[kX].max, hh.limits[kY].max, hh.limits[kZ].max - below)));
   EXPECT_NEAR(h.largest_tilt_rad, units::deg_to_rad(105), 1e-9);
+}
+
+TEST(Options, InverseRefusesOptionsItCannotUse) {
+  EXPECT_EQ(InverseOptions{}.invalid(), std::nullopt);
+  InverseOptions o;
+  o.singular_tolerance_rad = 0;
+  EXPECT_EQ(o.invalid(), "singular_tolerance_rad 0 should be in (0, 0.1)");
+  o = {};
+  o.tool_length_mm = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(o.invalid(), "tool_length_mm inf should be finite (or NaN: the machine file's)");
+  const Machine m = *load_machine("ab-table").machine;
+  EXPECT_THROW((void)inverse(m, forward(m, JointVector::Zero()), JointVector::Zero(), o), std::invalid_argument);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "ndcomp/core/units.hpp"
 #include "test_support.hpp"
@@ -366,6 +367,29 @@ TEST(Resolve, ADialectMapsItsOwnKinematicCodesAndUnknownCodesAreWarnedAbout) {
   ASSERT_TRUE(plain.ok()) << plain.messages();
   EXPECT_EQ(plain.tp().moves[1].tool_length, ToolLength::kOff);
   EXPECT_NE(plain.messages().find("test.nc:2:1: warning: M128 is not a code of this dialect"), std::string::npos);
+}
+
+TEST(Options, ParseAndResolveRefuseOptionsTheyCannotUse) {
+  EXPECT_EQ(ParseOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(ResolveOptions{}.invalid(), std::nullopt);
+  ParseOptions parse_options;
+  parse_options.max_errors = 0;
+  EXPECT_EQ(parse_options.invalid(), "max_errors 0 should be >= 1");
+  EXPECT_THROW((void)parse("t.nc", "G0 X1\n", parse_options), std::invalid_argument);
+  ResolveOptions o;
+  o.tool_offset_sign = 0.5;
+  EXPECT_EQ(o.invalid(), "tool_offset_sign 0.5 should be 1 or -1");
+  o = {};
+  o.arc_radius_tolerance_mm = 0;
+  EXPECT_EQ(o.invalid(), "arc_radius_tolerance_mm 0 should be > 0");
+  o = {};
+  o.integer_unit = -0.001;
+  EXPECT_EQ(o.invalid(), "integer_unit -0.001 should be > 0");
+  o = {};
+  o.max_moves = 0;
+  EXPECT_EQ(o.invalid(), "max_moves 0 should be >= 1");
+  const ParseResult p = parse("t.nc", "G0 X1\n");
+  EXPECT_THROW((void)resolve(p.program, o), std::invalid_argument);
 }
 
 }  // namespace

@@ -48,12 +48,11 @@ TEST(Excitation, StaysWithinEveryAxisLimitAndSweepsEveryAxisOnEveryShippedMachin
   }
 }
 
-TEST(Excitation, RefusesFewerThanOneCycle) {
+TEST(Excitation, RefusesFewerThanOneCycleAsAContractViolation) {
   testpiece::ExcitationOptions o;
   o.cycles = 0;
-  const auto program = testpiece::excitation(*kin::load_machine("ab-table").machine, o);
-  ASSERT_FALSE(program);
-  EXPECT_EQ(program.error(), "0 cycles: at least 1");
+  EXPECT_EQ(o.invalid(), "cycles 0 should be >= 1");
+  EXPECT_THROW((void)testpiece::excitation(*kin::load_machine("ab-table").machine, o), std::invalid_argument);
 }
 
 }  // namespace

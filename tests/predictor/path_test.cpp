@@ -3,7 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include "ndcomp/kinematics/kinematics.hpp"
+#include "ndcomp/predictor/identify.hpp"
+#include "ndcomp/predictor/planner.hpp"
+#include "ndcomp/predictor/simulate.hpp"
 #include "test_support.hpp"
 
 namespace ndcomp::pred {
@@ -41,6 +46,29 @@ TEST(ProgrammedPath, EachSegmentKnowsThePointItEndsAt) {
   EXPECT_EQ(starts, 2u);
   EXPECT_EQ(feed, 5u);  // Z0, X10 A5, the arc, Z0, Y5 (the zero-length X20 is no segment)
   EXPECT_EQ(p.ends.back(), ProgrammedPath::kNoPoint);  // the last rapid starts nothing
+}
+
+TEST(Options, ThePredictorsOptionsNameTheFieldThatIsOutOfRange) {
+  EXPECT_EQ(DensifyOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(IdentifyOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(PlannerOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(SimulateOptions{}.invalid(), std::nullopt);
+  DensifyOptions d;
+  d.chord_mm = 1e-8;
+  EXPECT_EQ(d.invalid(), "chord_mm 1e-08 should be in [1e-7, 1]");
+  IdentifyOptions i;
+  i.starts = 6;
+  EXPECT_EQ(i.invalid(), "starts 6 should be in [1, 5] (the file's values and four scalings)");
+  PlannerOptions p;
+  p.longest_motion_s = 0;
+  EXPECT_EQ(p.invalid(), "longest_motion_s 0 should be > 0");
+  SimulateOptions s;
+  s.max_settle_s = -1;
+  EXPECT_EQ(s.invalid(), "max_settle_s -1 should be >= 0");
+  // The entry points refuse them (a contract violation).
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  EXPECT_THROW((void)programmed_path(m, Path{}, d), std::invalid_argument);
+  EXPECT_THROW((void)identify(m, kin::Trace{}, i), std::invalid_argument);
 }
 
 }  // namespace

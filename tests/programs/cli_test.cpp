@@ -272,6 +272,27 @@ TEST_F(Cli, CompensateSettingsOutOfTheLibrarysBoundsAreUsageErrors) {
   EXPECT_FALSE(fs::exists(path("x.nc")));
 }
 
+TEST_F(Cli, EveryCommandsBoundsAreTheLibrarysOwn) {
+  // Checked by each options struct's invalid() (resolve, densify, identify, test pieces), and
+  // counts as whole numbers within their type.
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"check examples/s-path.nc --max-errors 0", "--max-errors: max_errors 0 should be >= 1"},
+      {"check examples/s-path.nc --max-errors 2.5", "--max-errors: not a whole number: 2.5"},
+      {"check examples/s-path.nc --max-moves -3", "--max-moves: -3 is out of range"},
+      {"check examples/s-path.nc --arc-tolerance 0", "--arc-tolerance: arc_radius_tolerance_mm 0 should be > 0"},
+      {"estimate t.csv --program examples/s-path.nc -o e.csv --delta-max 2",
+       "--delta-max: chord_mm 2 should be in [1e-7, 1]"},
+      {"identify t.csv --starts 9 -o m.toml", "--starts: starts 9 should be in [1, 5]"},
+      {"testpiece s-path --feed 0 -o x.nc", "--feed: feed_mm_per_min 0 should be > 0"},
+      {"testpiece s-path --chord-tolerance 5 -o x.nc",
+       "--chord-tolerance: chord_tolerance_mm 5 should be in [1e-6, 1]"}};
+  for (const auto& [command, message] : cases) {
+    const RunResult r = ndcomp(command);
+    EXPECT_EQ(r.code, 2) << command;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  }
+}
+
 TEST_F(Cli, CompensateFromAMeasuredLogWritesTheNextProgram) {
   // The machine's log of the S-path (here the model's own trace, every column), one step.
   ASSERT_EQ(ndcomp(fmt::format("simulate examples/s-path.nc -q -o '{}'", path("log.csv"))).code, 0);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <stdexcept>
 
 #include "ndcomp/core/units.hpp"
 #include "ndcomp/parser/program.hpp"
@@ -207,6 +208,19 @@ TEST(Program, UnreachablePoseIsAClearError) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().find("s-path at u = 0.000000 on head-head: tool axis"), std::string::npos) << r.error();
   EXPECT_NE(r.error().find("outside its limits -5.0000 .. 5.0000 deg"), std::string::npos) << r.error();
+}
+
+TEST(Options, TestPiecesRefuseOptionsTheyCannotUse) {
+  EXPECT_EQ(ProgramOptions{}.invalid(), std::nullopt);
+  EXPECT_EQ(ExcitationOptions{}.invalid(), std::nullopt);
+  ProgramOptions o;
+  o.chord_tolerance_mm = 2;
+  EXPECT_EQ(o.invalid(), "chord_tolerance_mm 2 should be in [1e-6, 1]");
+  o = {};
+  o.feed_mm_per_min = 0;
+  EXPECT_EQ(o.invalid(), "feed_mm_per_min 0 should be > 0");
+  const kin::Machine m = *kin::load_machine("ab-table").machine;
+  EXPECT_THROW((void)program(s_path(), m, o), std::invalid_argument);
 }
 
 }  // namespace

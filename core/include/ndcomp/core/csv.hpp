@@ -39,6 +39,8 @@ struct CsvOptions {
   bool header = true;             ///< false: every line is a row; the columns are `$1`, `$2`, ... of the first
   bool allow_empty_cells = true;  ///< empty cells read as NaN (axes a program does not use)
   std::size_t max_errors = 20;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 struct CsvResult {

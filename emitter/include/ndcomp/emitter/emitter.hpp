@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -66,6 +67,8 @@ struct EmitOptions {
   int min_decimals = 0;
   /// Comment that marks an inserted block.
   std::string insert_marker = kInsertMarker;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// Number style of a literal word's text (e.g. "X-.500"): used to format edited values.

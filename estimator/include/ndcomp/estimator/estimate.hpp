@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct EstimateOptions {
   bool final_only = false;  ///< one M, that of the whole path, for every sample (`--final`)
   /// Called every 256 samples with the samples registered so far and the total.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 struct SampleError {

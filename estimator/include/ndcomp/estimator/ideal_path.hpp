@@ -10,6 +10,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <unsupported/Eigen/BVH>
 #include <vector>
 
@@ -23,6 +25,8 @@ inline double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.
 struct IdealPathOptions {
   double corner_angle_rad = 0.1;  ///< a turn sharper than this between chords splits the path
   double same_point_mm = 1e-9;    ///< points closer than this are one point
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// Where a point's foot lies on the ideal path.

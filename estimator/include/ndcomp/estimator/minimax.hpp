@@ -7,8 +7,11 @@
 /// what its model is (the minimum-zone registration solves its corners with a second model).
 
 #include <algorithm>
+#include <optional>
+#include <string>
 #include <utility>
 
+#include "ndcomp/core/options.hpp"
 #include "ndcomp/estimator/norm_minimax.hpp"
 
 namespace ndcomp::est {
@@ -45,6 +48,8 @@ struct MinimaxOptions {
   /// The step is cut by 4 while the maximum does not fall, down to this fraction of the model's
   /// step: then no descent is found.
   double shortest_step = 1e-6;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 enum class MinimaxTermination {
@@ -67,6 +72,7 @@ struct MinimaxSummary {
 template <typename Vector>
 [[nodiscard]] MinimaxSummary<Vector> minimize_max(MinimaxProblem<Vector>& problem, Vector x,
                                                   const MinimaxOptions& options = {}) {
+  require_valid(options, "MinimaxOptions");
   MinimaxSummary<Vector> out;
   out.x = std::move(x);
   NormMinimaxOptions model_options;

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace ndcomp::est {
@@ -35,6 +37,8 @@ struct NormMinimaxOptions {
   double polish_gap = 1e-1;    ///< relative gap from which the active terms' Newton polish is tried
   double warm_slack = 1e-3;    ///< a warm start's first bound is this much above the largest norm
   int max_newton_steps = 600;  ///< in all (not seen reached on the registrations)
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// How minimize_max_norm ended.

@@ -33,6 +33,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "ndcomp/estimator/ideal_path.hpp"
@@ -63,6 +65,8 @@ struct ZoneOptions {
   /// so far can only have grown since, so the zone kept is within this of it.
   double accuracy_mm = 1e-7;
   std::size_t max_support = 16;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 class MinimumZone {

@@ -3,6 +3,8 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include "ndcomp/core/expected.hpp"
 #include "ndcomp/kinematics/machine.hpp"
@@ -59,6 +61,8 @@ struct InverseOptions {
   bool check_limits = true;
   /// The tool's length [mm]; NaN: the machine file's.
   double tool_length_mm = std::numeric_limits<double>::quiet_NaN();
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 struct InverseSolution {

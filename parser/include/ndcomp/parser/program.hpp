@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -213,6 +214,8 @@ struct ParseOptions {
   std::size_t max_errors = 20;
   /// Called every 65536 lines with the bytes parsed so far and the source's size.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 struct ParseResult {

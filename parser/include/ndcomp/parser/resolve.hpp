@@ -3,6 +3,7 @@
 /// subprograms) and produces its Toolpath.
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,8 @@ struct ResolveOptions {
   bool straight_code = false;
   /// Called every 65536 executed blocks with the block index reached and the program's blocks.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// A program as it ran, written out block by block in the order the blocks ran: loops and

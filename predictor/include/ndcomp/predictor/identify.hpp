@@ -6,6 +6,7 @@
 /// fitted values changed.
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -55,6 +56,8 @@ struct IdentifyOptions {
   double robust_scale = 5.0;
   /// Called with the axes fitted so far and their number (0 first), one call at a time.
   std::function<void(std::size_t done, std::size_t axes)> progress;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 struct FittedValue {

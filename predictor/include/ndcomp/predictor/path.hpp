@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -142,6 +143,8 @@ Expected<Path> build_path(const nc::Program& program, const nc::Toolpath& tp, co
 struct DensifyOptions {
   double chord_mm = 1e-4;   ///< of the tool tip (0.1 um, DESIGN.md)
   double chord_rad = 1e-6;  ///< of the tool axis (0.00006 deg; orientations are written to 0.0001 deg)
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// The programmed path as the estimator measures against it: the program's own geometry, as

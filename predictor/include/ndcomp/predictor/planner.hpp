@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,11 +60,13 @@ struct PlannerOptions {
   /// its own (a stop, a junction's cap, a feed) whatever lies beyond; where it does not within
   /// this many, the planner assumes a stop after them, as a controller whose look-ahead buffer
   /// ends there would.
-  std::size_t max_ahead = std::size_t{1} << 16;
-  std::size_t first_ahead = 64;  ///< read ahead at first (doubled while not enough)
+  std::size_t max_ahead = std::size_t{1} << 16;  ///< raised to the machine's look-ahead + 2 at least
+  std::size_t first_ahead = 64;                  ///< read ahead at first (doubled while not enough)
   /// The longest motion a program may last [s]: a day of machining, far above any program's;
   /// beyond it the prediction is refused at the block that passes it (F0.00001, G4 P1e9).
   double longest_motion_s = 24 * 3600.0;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// Plans the segments of `source` (read from where it stands) with the limits lowered by `cuts`.

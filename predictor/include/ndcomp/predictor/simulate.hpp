@@ -3,6 +3,7 @@
 /// trace samples (command and actual axes, tool tip and tool axis through forward kinematics).
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,8 @@ struct SimulateOptions {
   /// Called every 4096 samples with the moves gone through and to go through, counted once in
   /// each pass: those of the feed repairs (one at least) and the samples' pass.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// Runs the prediction, handing every interpolation period's sample to `sink` in time order.

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,8 @@ struct ProgramOptions {
   double chord_tolerance_mm = 0.001;
   double clearance_mm = 20.0;  ///< approach and retract along the tool axis
   std::string tool_version;    ///< for the header comment
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 
 /// The HNC-style program (% header, G21 G90 G17 G54, M30). Axis mode: inverse kinematics of
@@ -75,6 +78,8 @@ struct ExcitationOptions {
   int cycles = 1;
   double cycle_s = 0;        ///< one cycle's motion time, for the header comment (0: not said)
   std::string tool_version;  ///< for the header comment
+  /// Nothing when every field is usable; else one sentence naming the field and its value.
+  [[nodiscard]] std::optional<std::string> invalid() const;
 };
 Expected<std::string> excitation(const kin::Machine& machine, const ExcitationOptions& options);
 
