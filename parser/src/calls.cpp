@@ -284,10 +284,8 @@ void Resolver::call_macro(const Block& b, const Word& g65) {
     throw BlockError{g65.offset, fmt::format("G65 L{}: the repeat count is a whole number from 0 to 9999", passes)};
   }
   const int number = static_cast<int>(p);
-  const auto it = labels_.find(number);
-  if (src_ != 0 || it == labels_.end()) {
-    throw BlockError{g65.offset, fmt::format("G65 P{}: no program O{} / %{} in this file", number, number, number)};
-  }
+  const std::optional<std::uint32_t> start = program_start(number);
+  if (!start) throw BlockError{g65.offset, no_program("G65", number)};
   const auto macros = std::count_if(stack_.begin(), stack_.end(), [](const CallFrame& f) { return f.macro; });
   if (macros >= kMacroCallDepth || static_cast<int>(stack_.size()) >= o_.max_subprogram_depth) {
     throw BlockError{g65.offset, fmt::format("G65 P{}: macro calls nested deeper than {} (Fanuc's limit; recursion "
@@ -301,7 +299,7 @@ void Resolver::call_macro(const Block& b, const Word& g65) {
   CallFrame f;
   f.macro = true;
   f.return_block = pc_ + 1;
-  f.start_block = it->second + 1;
+  f.start_block = *start;
   f.remaining = static_cast<std::int64_t>(passes);
   f.program = number;
   f.arguments = arguments;
@@ -311,7 +309,17 @@ void Resolver::call_macro(const Block& b, const Word& g65) {
   }
   set_macro_locals(arguments);
   stack_.push_back(std::move(f));
-  pc_ = it->second + 1;
+  pc_ = *start;
+}
+
+std::optional<std::uint32_t> Resolver::program_start(int number) const {
+  const auto it = labels_.find(number);
+  if (src_ != 0 || it == labels_.end()) return std::nullopt;
+  return it->second + 1;
+}
+
+std::string Resolver::no_program(const char* call, int number) {
+  return fmt::format("{} P{}: no program O{} / %{} in this file", call, number, number, number);
 }
 
 void Resolver::restore_locals(const std::array<std::optional<double>, kMacroLocals>& values) {

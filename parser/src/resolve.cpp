@@ -176,10 +176,9 @@ void Resolver::execute() {
           ++pc_;
           break;
         }
-        const auto it = labels_.find(call_program_);
-        if (src_ != 0 || it == labels_.end()) {
-          error(p_->location(b, call_offset_),
-                fmt::format("M98 P{}: no program O{} / %{} in this file", call_program_, call_program_, call_program_));
+        const std::optional<std::uint32_t> start = program_start(call_program_);
+        if (!start) {
+          error(p_->location(b, call_offset_), no_program("M98", call_program_));
           ++pc_;
           break;
         }
@@ -190,11 +189,11 @@ void Resolver::execute() {
         }
         CallFrame f;
         f.return_block = pc_ + 1;
-        f.start_block = it->second + 1;
+        f.start_block = *start;
         f.remaining = call_count_;
         f.program = call_program_;
         stack_.push_back(std::move(f));
-        pc_ = it->second + 1;
+        pc_ = *start;
         break;
       }
       case Flow::kReturn: {

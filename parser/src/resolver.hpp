@@ -226,6 +226,11 @@ class Resolver {
     for (int k = 0; k < kMacroLocals; ++k) params_[k + 1] = values[k];
   }
 
+  /// The first block of program `number` (after its O / % line) for M98 and G65, which call
+  /// programs of the main file only; none where it has no such program.
+  std::optional<std::uint32_t> program_start(int number) const;
+  static std::string no_program(const char* call, int number);  ///< the error where it has none
+
   void restore_locals(const std::array<std::optional<double>, kMacroLocals>& values);
 
   /// The block a GOTO goes to: the one numbered N n in the same program (O/% number to the
