@@ -142,7 +142,7 @@ std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_na
 }
 
 std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options,
-                                          std::vector<Diagnostic>* collected, bool quiet) {
+                                          std::vector<Diagnostic>* collected, bool quiet, bool straight_code) {
   auto note = [&](const Diagnostic& d) {
     report(d.format());
     if (collected) collected->push_back(d);
@@ -150,10 +150,7 @@ std::optional<LoadedProgram> load_program(const std::string& path, const ReadOpt
   auto text = read_file(path);
   if (!text) {
     report(text.error());
-    if (collected) {
-      const std::string& e = text.error();
-      collected->push_back({Severity::kError, path, {}, e.substr(e.find("error: ") + 7)});
-    }
+    if (collected) collected->push_back({Severity::kError, path, {}, text.failure().diagnostic().message});
     return std::nullopt;
   }
   const std::string name = path == "-" ? "<stdin>" : path;
@@ -177,11 +174,12 @@ std::optional<LoadedProgram> load_program(const std::string& path, const ReadOpt
     }
     nc::ResolveOptions ro = std::move(*options_or);
     ro.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total, "blocks"); };
+    ro.straight_code = straight_code;
     resolved = nc::resolve(parsed.program, ro);
   }
   for (const auto& d : resolved.diagnostics) note(d);
   if (!resolved.ok()) return std::nullopt;
-  return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath)};
+  return LoadedProgram{std::move(parsed.program), std::move(resolved.toolpath), std::move(resolved.straight_code)};
 }
 
 std::optional<OutputWithSummary> open_outputs(const std::string& output, const std::string& summary_path,

@@ -92,13 +92,16 @@ std::optional<est::DesignCurve> load_design_curve(const std::string& file);
 struct LoadedProgram {
   nc::Program program;
   nc::Toolpath toolpath;
+  nc::StraightCode straight;  ///< the program as it ran, where load_program was asked for it
 };
 
 /// Reads, parses and resolves `path`, printing every diagnostic to stderr (and appending it to
 /// `collected` when given); nullopt when there was an error (the diagnostics say which). A long
-/// file shows a progress bar on a terminal unless `quiet`.
+/// file shows a progress bar on a terminal unless `quiet`. `straight_code`: also write the
+/// program as it ran (nc::ResolveOptions::straight_code).
 std::optional<LoadedProgram> load_program(const std::string& path, const ReadOptions& options,
-                                          std::vector<Diagnostic>* collected = nullptr, bool quiet = false);
+                                          std::vector<Diagnostic>* collected = nullptr, bool quiet = false,
+                                          bool straight_code = false);
 
 /// Reads a machine file or shipped machine, printing its diagnostics; nullopt on error.
 std::optional<kin::Machine> load_machine_or_report(const std::string& path_or_name);

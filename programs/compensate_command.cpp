@@ -68,19 +68,16 @@ std::string first_difference(const nc::Toolpath& a, const nc::Toolpath& b) {
   return "";
 }
 
-/// `--expand`: `program` as straight code (nc::StraightCode), read back as the program to
-/// correct, so that every run of a block run several times is corrected on its own; nullopt
-/// where nothing ran more than once or through a call (the program is corrected as it is).
-/// `header` says what was written out.
+/// `--expand`: `program` as straight code (its nc::StraightCode, loaded with it), read back as
+/// the program to correct, so that every run of a block run several times is corrected on its
+/// own; nullopt where nothing ran more than once or through a call (the program is corrected as
+/// it is). `header` says what was written out.
 Expected<std::optional<LoadedProgram>> straight_program(const LoadedProgram& program, const ReadOptions& read,
                                                         std::string& header) {
+  const nc::StraightCode& straight = program.straight;
+  if (straight.control_runs == 0) return std::optional<LoadedProgram>{};  // no block ran twice either
   auto options = read.resolve_options();
   if (!options) return options.failure();
-  options->straight_code = true;
-  const nc::ResolveResult run = nc::resolve(program.program, *options);
-  const nc::StraightCode& straight = run.straight_code;
-  if (straight.control_runs == 0) return std::optional<LoadedProgram>{};  // no block ran twice either
-  options->straight_code = false;
   nc::ParseResult parsed = nc::parse(program.program.file + " (written out straight)", straight.text);
   const nc::ResolveResult again = nc::resolve(parsed.program, *options);
   const std::string why = !parsed.ok()  ? parsed.diagnostics.front().format()
@@ -100,7 +97,7 @@ Expected<std::optional<LoadedProgram>> straight_program(const LoadedProgram& pro
           : fmt::format("; lines {} ran up to {} times", straight.repeated_lines, straight.most_runs),
       straight.from_other_files == 0 ? ""
                                      : fmt::format("; {} blocks from subroutine files", straight.from_other_files));
-  return std::optional<LoadedProgram>{LoadedProgram{std::move(parsed.program), again.toolpath}};
+  return std::optional<LoadedProgram>{LoadedProgram{std::move(parsed.program), again.toolpath, {}}};
 }
 
 }  // namespace
@@ -214,7 +211,8 @@ Runner add_compensate_command(CLI::App& app) {
     const auto machine = load_machine_or_report(o->machine);
     if (!machine) return kExitBadInput;
     o->read.use_machine(*machine);
-    auto loaded = load_program(o->program, o->read, nullptr, o->quiet);
+    // --expand writes out the program corrected: the original, or the one the log is of.
+    auto loaded = load_program(o->program, o->read, nullptr, o->quiet, o->expand && o->measured_program.empty());
     if (!loaded) return kExitBadInput;
     o->settings.objective = o->objective == "classic" ? comp::Objective::kClassic
                             : o->objective == "nd"    ? comp::Objective::kNd
@@ -231,7 +229,7 @@ Runner add_compensate_command(CLI::App& app) {
     // The program corrected: the original, or (--measured-program) the one the log is of.
     std::optional<LoadedProgram> measured_program;
     if (!o->measured_program.empty()) {
-      measured_program = load_program(o->measured_program, o->read, nullptr, o->quiet);
+      measured_program = load_program(o->measured_program, o->read, nullptr, o->quiet, o->expand);
       if (!measured_program) return kExitBadInput;
     }
     const LoadedProgram& as_read = measured_program ? *measured_program : *loaded;

@@ -544,7 +544,7 @@ MachineResult load_machine(const std::string& path_or_name) {
                                           "no shipped machine is named '{}' and no file has that name; the shipped "
                                           "machines are {} ('ndcomp machine list')",
                                           path_or_name, shipped_machine_names())
-                                    : text.error().substr(text.error().find("error: ") + 7);
+                                    : text.failure().diagnostic().message;
     MachineResult r;
     r.diagnostics.push_back({Severity::kError, path_or_name, {}, message});
     return r;
