@@ -226,7 +226,7 @@ OutputFile::~OutputFile() {
 Expected<void> OutputFile::write(std::string_view piece) {
   if (mode_ == Mode::kStdout) {
     std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size()));
-    if (!std::cout) return Error{"<stdout>: error: write failed"};
+    if (!std::cout) return Error::at("<stdout>", {}, "write failed");
     return {};
   }
   if (!write_all(fd_, piece)) {
@@ -238,7 +238,7 @@ Expected<void> OutputFile::write(std::string_view piece) {
 Expected<void> OutputFile::commit() {
   if (mode_ == Mode::kStdout) {
     std::cout.flush();
-    if (!std::cout) return Error{"<stdout>: error: write failed"};
+    if (!std::cout) return Error::at("<stdout>", {}, "write failed");
     return {};
   }
   bool ok = mode_ == Mode::kDevice || ::fsync(fd_) == 0;

@@ -21,14 +21,14 @@ Expected<DesignCurve> read_design_curve(const std::string& file, std::string_vie
   };
   const auto x = need("x"), y = need("y"), z = need("z");
   if (!missing.empty()) {
-    return Error{
-        fmt::format("{}:1:1: error: missing column{} {} (a design curve needs the tool tip x, y, z [mm]; "
-                    "i, j, k and run are optional)",
-                    file, missing.find(',') == std::string::npos ? "" : "s", missing)};
+    return Error::at(file, {1, 1},
+                     fmt::format("missing column{} {} (a design curve needs the tool tip x, y, z [mm]; "
+                                 "i, j, k and run are optional)",
+                                 missing.find(',') == std::string::npos ? "" : "s", missing));
   }
   const auto i = t.column("i"), j = t.column("j"), k = t.column("k"), run = t.column("run");
   if ((i || j || k) && !(i && j && k)) {
-    return Error{fmt::format("{}:1:1: error: the tool axis needs all three columns i, j, k", file)};
+    return Error::at(file, {1, 1}, "the tool axis needs all three columns i, j, k");
   }
   if (t.rows() < 2) {
     return Error::at(file, {},

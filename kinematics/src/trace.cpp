@@ -197,10 +197,10 @@ Expected<Trace> read_trace(const std::string& file, std::string_view text, const
     std::size_t present = 0;
     for (const auto& column : *side) present += column.empty() ? 0 : 1;
     if (present != 0 && present != side->size()) {
-      return Error{
-          fmt::format("{0}:1:1: error: the tool-tip columns x_{1} y_{1} z_{1} i_{1} j_{1} k_{1} "
-                      "come together; {2} of the 6 are present",
-                      file, suffix, present)};
+      return Error::at(file, {1, 1},
+                       fmt::format("the tool-tip columns x_{0} y_{0} z_{0} i_{0} j_{0} k_{0} come together; {1} of "
+                                   "the 6 are present",
+                                   suffix, present));
     }
     if (present == 0) continue;
     for (std::size_t r = 0; r < n; ++r) {
@@ -250,10 +250,10 @@ Expected<TracePoses> trace_poses(const Trace& trace, const Machine& m, bool comm
       missing += fmt::format(" {}_{}", kAxisLetters[k], suffix);
   }
   if (!missing.empty()) {
-    return Error{
-        fmt::format("{0}:1:1: error: no tool-tip columns x_{1} .. k_{1}, and the axis columns "
-                    "of machine {2} are incomplete: missing{3}",
-                    trace.file, suffix, m.name, missing)};
+    return Error::at(trace.file, {1, 1},
+                     fmt::format("no tool-tip columns x_{0} .. k_{0}, and the axis columns of machine {1} are "
+                                 "incomplete: missing{2}",
+                                 suffix, m.name, missing));
   }
   for (std::size_t r = 0; r < trace.size(); ++r) {
     JointVector q = JointVector::Zero();
