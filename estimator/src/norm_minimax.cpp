@@ -8,7 +8,6 @@
 #include <cmath>
 
 #include "ndcomp/core/options.hpp"
-#include "ndcomp/estimator/minimax.hpp"
 
 namespace ndcomp::est {
 namespace {
@@ -394,18 +393,6 @@ std::optional<std::string> NormMinimaxOptions::invalid() const {
   if (!(polish_gap >= 0)) return out_of_range("polish_gap", polish_gap, ">= 0");
   if (!(warm_slack > 0)) return out_of_range("warm_slack", warm_slack, "> 0");
   if (max_newton_steps < 0) return out_of_range("max_newton_steps", max_newton_steps, ">= 0");
-  return std::nullopt;
-}
-
-std::optional<std::string> MinimaxOptions::invalid() const {
-  if (!(certificate > 0)) return out_of_range("certificate", certificate, "> 0");
-  if (!(initial_radius > 0)) return out_of_range("initial_radius", initial_radius, "> 0");
-  if (!(max_radius >= initial_radius)) return out_of_range("max_radius", max_radius, ">= initial_radius");
-  if (max_steps < 1) return out_of_range("max_steps", max_steps, ">= 1");
-  if (!(sufficient_decrease > 0 && sufficient_decrease < 1)) {
-    return out_of_range("sufficient_decrease", sufficient_decrease, "in (0, 1)");
-  }
-  if (!(shortest_step > 0 && shortest_step < 1)) return out_of_range("shortest_step", shortest_step, "in (0, 1)");
   return std::nullopt;
 }
 

@@ -12,9 +12,10 @@
 /// for translations along a chord), the largest of those norms is minimised exactly
 /// (norm_minimax.hpp), and the step is taken as far as the true largest distance falls. It
 /// stops where the model proves that no step lowers the zone by more than `certificate_mm` (its
-/// dual bound): the registration is then optimal to first order. The distances are convex in M only up to the path's
-/// curvature, its corners and the rotations' second order, so this is not a proof of the global minimum (README: where
-/// xi still falls). A solution from the previous M that cannot be certified is solved again from the identity.
+/// dual bound): the registration is then optimal to first order. The distances are convex in M
+/// only up to the path's curvature, its corners and the rotations' second order, so this is not
+/// a proof of the global minimum (README: where xi still falls). A solution from the previous M
+/// that cannot be certified is solved again from the identity.
 ///
 /// Where the samples leave a motion undetermined (a straight stretch turns about itself and
 /// slides along itself; an arc turns about its axis), no distance changes with it to first
