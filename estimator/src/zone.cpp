@@ -83,6 +83,22 @@ Vec3 MinimumZone::placed(const Pose& o, const Vec3& c) const {
 
 double MinimumZone::evaluate(Sample& s, const Pose& o) const { return (placed(o, matched(s, o)) - s.p).norm(); }
 
+std::optional<double> MinimumZone::beyond(Sample& s, const Pose& o, double edge) const {
+  if (options_.matching == Matching::kPaper) {
+    const double d = evaluate(s, o);
+    return d > edge ? std::optional(d) : std::nullopt;
+  }
+  // The nearest point of its own branch bounds the distance: within the edge, no other branch
+  // needs looking at (the whole path's search, the costly part, only for the few beyond).
+  const Vec3 q = in_path_frame(s.p, o);
+  if (const Foot f = path_.follow(q, s.foot); f.distance <= edge) {
+    s.foot = f;
+    return std::nullopt;
+  }
+  s.foot = path_.foot_near(q, s.foot);
+  return s.foot.distance > edge ? std::optional(s.foot.distance) : std::nullopt;
+}
+
 MinimumZone::Linear MinimumZone::linearise(Sample& s, const Pose& o) const {
   matched(s, o);
   return linearise(s, s.foot, o);
@@ -169,17 +185,23 @@ Vec3 MinimumZone::ideal_point(const Sample& s) const {
 MinimumZone::Block MinimumZone::make_block(std::size_t first, const Pose& reference) {
   // Any point of the curve bounds a sample's distance: its present matched point does.
   Block b;
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo, rlo = lo, rhi = hi;
+  std::array<Vec3, kBlock> residual;
   for (std::size_t j = first; j < first + kBlock; ++j) {
     Sample& s = samples_[j];
     const Vec3 c = ideal_point(s);
-    s.reference = (placed(reference, c) - s.p).norm();
+    const Vec3 r = residual[j - first] = placed(reference, c) - s.p;
+    s.reference = r.norm();
     b.reference = std::max(b.reference, s.reference);
     lo = lo.cwiseMin(c);
     hi = hi.cwiseMax(c);
+    rlo = rlo.cwiseMin(r);
+    rhi = rhi.cwiseMax(r);
   }
   b.center = (lo + hi) / 2;
   b.radius = (hi - lo).norm() / 2;
+  b.residual = (rlo + rhi) / 2;
+  for (const Vec3& r : residual) b.spread = std::max(b.spread, (r - b.residual).norm());
   for (std::size_t k = 0; k < kBlock; ++k) b.order[k] = static_cast<std::uint8_t>(k);
   std::sort(b.order.begin(), b.order.end(), [&](std::uint8_t u, std::uint8_t v) {
     return samples_[first + u].reference > samples_[first + v].reference;
@@ -188,10 +210,11 @@ MinimumZone::Block MinimumZone::make_block(std::size_t first, const Pose& refere
 }
 
 std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement& x, double z) {
-  // d_j(x) <= |M_x c_j - p_j| <= reference_j + |(M_x - M_ref) c_j| for the point c_j a sample's
-  // reference distance was taken to, and c_j lies in its block's sphere: so a whole block is
-  // settled by one product unless it lies near the zone's edge. A sample of such a block is
-  // bounded by its distance to its last matched point moved by M, and only then computed.
+  // d_j(x) <= |M_x c_j - p_j| = |r_j + (M_x - M_ref) c_j| for the point c_j a sample's reference
+  // residual r_j was taken to, c_j in its block's sphere and r_j in its residual sphere: so a
+  // whole block is settled by one product unless it lies near the zone's edge. A sample of such
+  // a block is bounded by its distance to its last matched point moved by M, and only then
+  // computed.
   const Pose o = pose(x.data()), r = pose(reference_x_.data());
   const Vec3 c0 = path_.center();
   const Eigen::Matrix3d dr = o.r - r.r;
@@ -208,16 +231,18 @@ std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement&
     if (s.reference + motion <= edge) return;
     ++checked[unit];
     if ((placed(o, ideal_point(s)) - s.p).norm() <= edge) return;
-    const double d = evaluate(s, o);
-    if (d > edge) found[unit].emplace_back(d, j);
+    if (const auto d = beyond(s, o, edge)) found[unit].emplace_back(*d, j);
   };
-  auto motion_of = [&](const Vec3& center, double radius) {
-    return (dr * (center - c0) + dt).norm() + dr_norm * radius;
+  // The farthest M moves a point of the sphere, and the farthest a block's sample lies from it.
+  auto motion_of = [&](const Block& k) { return (dr * (k.center - c0) + dt).norm() + dr_norm * k.radius; };
+  auto settled = [&](const Block& k, double motion) {
+    const double moved = (k.residual + dr * (k.center - c0) + dt).norm() + k.spread + dr_norm * k.radius;
+    return std::min(k.reference + motion, moved) <= edge;
   };
   auto check_block = [&](std::size_t unit, std::size_t b) {
     const Block& k = blocks_[b];
-    const double motion = motion_of(k.center, k.radius);
-    if (k.reference + motion <= edge) return;
+    const double motion = motion_of(k);
+    if (settled(k, motion)) return;
     for (const std::uint8_t i : k.order) {  // largest reference first: stop at the first inside
       const std::size_t j = b * kBlock + i;
       if (samples_[j].reference + motion <= edge) break;
@@ -226,7 +251,7 @@ std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement&
   };
   auto verify_unit = [&](std::size_t g) {
     if (g < grouped) {
-      if (groups_[g].reference + motion_of(groups_[g].center, groups_[g].radius) <= edge) return;
+      if (settled(groups_[g], motion_of(groups_[g]))) return;
       for (std::size_t b = g * kBlock; b < (g + 1) * kBlock; ++b) check_block(g, b);
     } else if (g == grouped) {
       for (std::size_t b = grouped * kBlock; b < blocks_.size(); ++b) check_block(g, b);
@@ -252,15 +277,19 @@ std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement&
 
 MinimumZone::Block MinimumZone::make_group(std::size_t first) const {
   Block g;
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo, rlo = lo, rhi = hi;
   for (std::size_t b = first; b < first + kBlock; ++b) {
     g.reference = std::max(g.reference, blocks_[b].reference);
     lo = lo.cwiseMin(blocks_[b].center);
     hi = hi.cwiseMax(blocks_[b].center);
+    rlo = rlo.cwiseMin(blocks_[b].residual);
+    rhi = rhi.cwiseMax(blocks_[b].residual);
   }
   g.center = (lo + hi) / 2;
+  g.residual = (rlo + rhi) / 2;
   for (std::size_t b = first; b < first + kBlock; ++b) {
     g.radius = std::max(g.radius, (blocks_[b].center - g.center).norm() + blocks_[b].radius);
+    g.spread = std::max(g.spread, (blocks_[b].residual - g.residual).norm() + blocks_[b].spread);
   }
   return g;
 }

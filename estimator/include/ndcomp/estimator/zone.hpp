@@ -120,6 +120,8 @@ class MinimumZone {
   /// The ideal point paired with s (its foot updated: the nearest point of the whole path).
   Vec3 matched(Sample& s, const Pose& o) const;
   double evaluate(Sample& s, const Pose& o) const;
+  /// Whether s lies beyond `edge` under o: its distance where it does (s.foot updated).
+  std::optional<double> beyond(Sample& s, const Pose& o, double edge) const;
   Linear linearise(Sample& s, const Pose& o) const;                          ///< at its nearest point (s.foot updated)
   Linear linearise(const Sample& s, const Foot& foot, const Pose& o) const;  ///< at a given foot
   /// The other linearisation of a sample whose foot lies near a corner: on the neighbouring piece.
@@ -145,19 +147,23 @@ class MinimumZone {
   /// The largest distance of the set's samples under o, from the feet `feet` (updated).
   double worst(const std::vector<std::size_t>& set, const Pose& o, std::vector<Foot>& feet) const;
   [[nodiscard]] RigidTransform from(const double* x) const;
-  /// Consecutive samples, for bounding many at once: the largest reference distance and a
-  /// sphere holding the points of the curve those distances were taken to.
+  /// Consecutive samples, for bounding many at once: the largest reference distance, a sphere
+  /// holding the points of the curve those distances were taken to, and a sphere holding the
+  /// residuals M_ref c - p themselves (consecutive samples' residuals differ little, so that
+  /// the direction in which M moves them counts, not only how far).
   static constexpr std::size_t kBlock = 64;
   static constexpr std::size_t kParallelGroups = 8;  ///< verified in parallel from this many groups on
   struct Block {
     double reference = 0;
     Vec3 center = Vec3::Zero();
     double radius = 0;
+    Vec3 residual = Vec3::Zero();
+    double spread = 0;
     std::array<std::uint8_t, kBlock> order{};  ///< its samples by reference distance, largest first
   };
   [[nodiscard]] Vec3 ideal_point(const Sample& s) const;  ///< the matched point now held
   Block make_block(std::size_t first, const Pose& reference);
-  /// kBlock consecutive blocks as one (its order unused): the largest reference and a sphere
+  /// kBlock consecutive blocks as one (its order unused): the largest reference and spheres
   /// holding the blocks' spheres.
   [[nodiscard]] Block make_group(std::size_t first) const;
   void add_block(const Pose& reference);  ///< of the last kBlock samples, and its group when full
