@@ -77,7 +77,8 @@ Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpa
 }
 
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
-                              const est::IdealPath& ideal, const std::function<void(const kin::TraceSample&)>& each) {
+                              const est::IdealPath& ideal, const std::function<void(const kin::TraceSample&)>& each,
+                              Detail detail) {
   // Without a feed move there is no path to hold against the ideal one.
   const bool feeds = std::any_of(tp.moves.begin(), tp.moves.end(), [](const nc::Move& mv) {
     return mv.kind != nc::MoveKind::kRapid && mv.kind != nc::MoveKind::kDwell;
@@ -90,17 +91,28 @@ Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp
     if (each) each(s);
   });
   if (!summary) return summary.failure();
-  return measure_samples(ideal, std::move(samples), summary->duration_s);
+  return measure_samples(ideal, std::move(samples), summary->duration_s, detail);
 }
 
-Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s) {
+Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s, Detail detail) {
   Measurement out;
   out.samples = std::move(samples);
   out.duration_s = duration_s;
-  est::EstimateOptions eo;
-  eo.final_only = true;  // one placement of the ideal path: the form of the whole contour
-  out.estimate = est::estimate(ideal, out.samples, eo);
-  const est::ErrorStats st = est::error_stats(out.estimate.samples);
+  // One placement of the ideal path: the form of the whole contour.
+  est::ErrorStats st;
+  if (detail == Detail::kPerSample) {
+    est::EstimateOptions eo;
+    eo.final_only = true;
+    out.estimate = est::estimate(ideal, out.samples, eo);
+    st = est::error_stats(out.estimate.samples);
+  } else {
+    const est::FinalFigures f = est::final_figures(ideal, out.samples);
+    st = f.stats;
+    out.estimate.xi = f.xi;
+    out.estimate.m = f.m;
+    out.estimate.resolves = f.resolves;
+    out.estimate.uncertified = f.uncertified;
+  }
   Iteration& it = out.figures;
   it.nd_max = st.nd.max;
   it.nd_rms = st.nd.rms;
@@ -213,7 +225,7 @@ class Compensator {
   /// One step from a measurement of the program on the machine (its log) in place of a
   /// prediction; the step's program is predicted on the model as its safety check.
   Expected<Compensation> step_from_log(const MeasuredRun& run) {
-    Measurement measured = measure_samples(ideal_, run.samples, run.duration_s);
+    Measurement measured = measure_samples(ideal_, run.samples, run.duration_s, Detail::kFigures);
     summarize(measured.figures);
     step_from({measured.figures, std::move(measured.samples), measured.estimate.m});
     keep_as_best(tp_);
@@ -254,7 +266,7 @@ class Compensator {
 
   Prediction predict_and_measure(const nc::Toolpath& corrected) const {
     Prediction p;
-    auto measured = measure(program_, corrected, m_, ideal_);
+    auto measured = measure(program_, corrected, m_, ideal_, {}, Detail::kFigures);
     if (!measured) {
       // The corrected program cannot be run as planned (the interpolator cannot keep an axis
       // within its limits where the correction bends the path).

@@ -117,6 +117,39 @@ void least_zones_after(std::vector<double>& xi, std::vector<std::uint32_t>& plac
   }
 }
 
+/// Samples whose feet are found at once, in parallel: the window of the path held at a time.
+constexpr std::size_t kWindow = std::size_t{1} << 16;
+
+/// Each sample's errors under its placement (placement(k), zone xi(k)), in order, handed to
+/// take(k, error). The feet, the costly part, in parallel a window at a time (each sample's on
+/// its own); the branch, which goes from sample to sample, and the classical estimators (from
+/// the command points one tracking error around) after them.
+template <class Placement, class Xi, class Take>
+void each_error(const IdealPath& ideal, const ToolSamples& s, Placement placement, Xi xi, Take take) {
+  const std::size_t n = s.actual.size();
+  std::vector<double> along;  // cumulative chord length of the command points
+  if (s.command.size() == n && n > 0) {
+    along.assign(n, 0.0);
+    for (std::size_t k = 1; k < n; ++k) along[k] = along[k - 1] + (s.command[k] - s.command[k - 1]).norm();
+  }
+  std::vector<Feet> feet(std::min(n, kWindow));
+  Foot branch;
+  for (std::size_t first = 0; first < n; first += kWindow) {
+    const std::size_t last = std::min(n, first + kWindow);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        FeetTracker feet_of(ideal);
+                        for (std::size_t k = r.begin(); k < r.end(); ++k)
+                          feet[k - first] = feet_of(s.actual[k], placement(k));
+                      });
+    for (std::size_t k = first; k < last; ++k) {
+      SampleError r = errors_under(ideal, s, k, placement(k), xi(k), feet[k - first], branch);
+      if (!along.empty()) classical_estimates(s, along, k, r);
+      take(k, std::move(r));
+    }
+  }
+}
+
 }  // namespace
 
 double tangent_estimate(const Vec3& before, const Vec3& command, const Vec3& after, const Vec3& actual) {
@@ -168,48 +201,60 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
     }
     least_zones_after(xi, placement);
   }
-  // The feet, the costly part, in parallel (each sample's on its own); the branch, which goes
-  // from sample to sample, after them.
-  std::vector<Feet> feet(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    FeetTracker feet_of(ideal);
-    for (std::size_t k = r.begin(); k < r.end(); ++k) feet[k] = feet_of(s.actual[k], placements[placement[k]]);
-  });
-  Foot branch;
-  for (std::size_t k = 0; k < n; ++k) {
-    out.samples[k] = errors_under(ideal, s, k, placements[placement[k]], xi[k], feet[k], branch);
-  }
+  each_error(
+      ideal, s, [&](std::size_t k) -> const RigidTransform& { return placements[placement[k]]; },
+      [&](std::size_t k) { return xi[k]; }, [&](std::size_t k, SampleError r) { out.samples[k] = std::move(r); });
   out.xi = zone.xi();
   out.m = zone.transform();
   out.resolves = zone.resolves();
   out.uncertified = zone.uncertified();
   out.support = zone.support();
-  if (s.command.size() == n) {
-    std::vector<double> along(n, 0.0);  // cumulative chord length of the command points
-    for (std::size_t k = 1; k < n; ++k) along[k] = along[k - 1] + (s.command[k] - s.command[k - 1]).norm();
-    for (std::size_t k = 0; k < n; ++k) classical_estimates(s, along, k, out.samples[k]);
-  }
   return out;
 }
 
-ErrorStats error_stats(const std::vector<SampleError>& samples) {
-  ErrorStats st;
+FinalFigures final_figures(const IdealPath& ideal, const ToolSamples& s, const ZoneOptions& zone_options) {
+  require_valid(zone_options, "ZoneOptions");
+  MinimumZone zone(ideal, zone_options);
+  zone.add_all(s.actual);
+  FinalFigures out;
+  out.xi = zone.xi();
+  out.m = zone.transform();
+  out.resolves = zone.resolves();
+  out.uncertified = zone.uncertified();
+  ErrorTally tally;
+  each_error(
+      ideal, s, [&](std::size_t) -> const RigidTransform& { return out.m; }, [&](std::size_t) { return out.xi; },
+      [&](std::size_t, const SampleError& r) { tally.add(r); });
+  out.stats = tally.stats();
+  return out;
+}
+
+void ErrorTally::add(const SampleError& r) {
   auto add = [](ErrorStats::Extremes& e, double v) {
     e.max = std::max(e.max, v);
-    e.rms += v * v;  // the sum of squares until the end
+    e.rms += v * v;  // the sum of squares until stats()
   };
-  for (const SampleError& r : samples) {
-    add(st.nd, r.nd);
-    add(st.classic, r.classic);
-    add(st.orientation_rad, r.orientation_rad);
-    add(st.tangent, r.tangent_estimate);
-    add(st.arc, r.arc_estimate);
-  }
-  const double n = std::max<double>(1.0, static_cast<double>(samples.size()));
+  add(sums_.nd, r.nd);
+  add(sums_.classic, r.classic);
+  add(sums_.orientation_rad, r.orientation_rad);
+  add(sums_.tangent, r.tangent_estimate);
+  add(sums_.arc, r.arc_estimate);
+  ++count_;
+}
+
+ErrorStats ErrorTally::stats() const {
+  ErrorStats st = sums_;
+  const double n = std::max<double>(1.0, static_cast<double>(count_));
   for (ErrorStats::Extremes* e : {&st.nd, &st.classic, &st.orientation_rad, &st.tangent, &st.arc}) {
     e->rms = std::sqrt(e->rms / n);
   }
   return st;
+}
+
+ErrorStats error_stats(const std::vector<SampleError>& samples) {
+  ErrorTally tally;
+  for (const SampleError& r : samples) tally.add(r);
+  return tally.stats();
 }
 
 std::string errors_csv_header() {

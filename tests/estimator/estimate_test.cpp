@@ -236,5 +236,28 @@ TEST(Estimate, PaperMatchingIsNeverBetterAndFinalHoldsOneTransform) {
   EXPECT_GT(tangent, 0.05);
 }
 
+TEST(Estimate, FinalFiguresOfAPathLongerThanAWindowAreTheKnownOnes) {
+  // Two turns of the helix, r = 25 + 0.02 sin(5 a), in 70,000 samples (more than the window of
+  // 65,536 the figures are taken in): the principal normal is radial, so every sample's
+  // distance is |0.02 sin(5 a)| (the polyline's chord error is 1e-7 mm) under M = identity:
+  // MAX 0.02, and over ten whole periods RMS 0.02 sqrt(N / 2 (N + 1)).
+  const IdealPath path(dense_points(helix, -0.2 * kPi, 4.2 * kPi, 1e-7), {});
+  ToolSamples s;
+  constexpr int kN = 70000;
+  for (int i = 0; i <= kN; ++i) {
+    const double a = 4 * kPi * i / kN, r = 25 + 0.02 * std::sin(5 * a);
+    s.actual.emplace_back(r * std::cos(a), r * std::sin(a), 4 * a);
+    s.command.emplace_back(25 * std::cos(a), 25 * std::sin(a), 4 * a);
+  }
+  const FinalFigures f = final_figures(path, s);
+  const double rms = 0.02 * std::sqrt(kN / (2.0 * (kN + 1)));
+  EXPECT_NEAR(f.xi, 0.02, 2e-6);
+  EXPECT_NEAR(f.stats.nd.max, 0.02, 1e-6);
+  EXPECT_NEAR(f.stats.nd.rms, rms, 1e-6);
+  EXPECT_NEAR(f.stats.classic.max, 0.02, 1e-6);
+  EXPECT_NEAR(f.stats.classic.rms, rms, 1e-6);
+  EXPECT_EQ(f.stats.orientation_rad.max, 0);  // no tool axis logged
+}
+
 }  // namespace
 }  // namespace ndcomp::est

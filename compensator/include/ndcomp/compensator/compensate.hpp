@@ -145,16 +145,22 @@ Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpa
 /// whole contour). Iteration's correction counts are left 0.
 struct Measurement {
   est::ToolSamples samples;
-  est::Estimate estimate;  ///< per sample, in the order of `samples`
+  est::Estimate
+      estimate;  ///< per sample, in the order of `samples` (with Detail::kFigures: its xi, m and counts alone)
   Iteration figures;
   double duration_s = 0;  ///< of the whole program
 };
+/// What a measurement keeps of its samples' errors: every one (for plots), or their figures
+/// alone (a prediction judged by them: each sample's errors let go in turn).
+enum class Detail { kPerSample, kFigures };
 /// `each` sees every sample measured (the feed moves'), in order, as the estimate's samples.
 Expected<Measurement> measure(const nc::Program& program, const nc::Toolpath& tp, const kin::Machine& m,
                               const est::IdealPath& ideal,
-                              const std::function<void(const kin::TraceSample&)>& each = {});
+                              const std::function<void(const kin::TraceSample&)>& each = {},
+                              Detail detail = Detail::kPerSample);
 /// The same measurement of samples from elsewhere (a measured trace); `duration_s` is reported.
-Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s);
+Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples samples, double duration_s,
+                            Detail detail = Detail::kPerSample);
 
 /// Fails with `file:line: error: ...` where a corrected point leaves the machine's reach. The
 /// corrected words are written in each block's own units and distance mode (G20/G21, G90/G91).

@@ -103,6 +103,27 @@ struct ErrorStats {
 };
 ErrorStats error_stats(const std::vector<SampleError>& samples);
 
+/// ErrorStats gathered one sample at a time, in the samples' order.
+class ErrorTally {
+ public:
+  void add(const SampleError& r);
+  [[nodiscard]] ErrorStats stats() const;
+
+ private:
+  ErrorStats sums_;  ///< the maxima, and the sums of squares in place of the RMS
+  std::size_t count_ = 0;
+};
+
+/// What estimate() with final_only gives of the whole path, without holding every sample's
+/// errors (each taken and let go in turn): for a prediction judged by its figures alone.
+struct FinalFigures {
+  ErrorStats stats;  ///< error_stats of estimate()'s samples
+  double xi = 0;
+  RigidTransform m;
+  std::size_t resolves = 0, uncertified = 0;
+};
+FinalFigures final_figures(const IdealPath& ideal, const ToolSamples& s, const ZoneOptions& zone = {});
+
 /// Errors CSV (DESIGN.md), with the classical estimators as two extra columns at the end.
 std::string errors_csv_header();
 void append_errors_row(std::string& out, double t, std::uint32_t block, const SampleError& e);
