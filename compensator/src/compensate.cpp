@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 
@@ -255,8 +256,8 @@ class Compensator {
   };
   /// What the next step is taken from: a prediction, and where the ideal path is held for it.
   struct Base {
-    est::ToolSamples samples;
-    est::RigidTransform target;  ///< identity, or (ND) the best fit of the ideal path on it
+    std::shared_ptr<const est::ToolSamples> samples;  ///< shared with the best's where it is the best
+    est::RigidTransform target;                       ///< identity, or (ND) the best fit of the ideal path on it
   };
   /// The errors a step moves the nodes against, along the ideal path.
   struct Errors {
@@ -316,7 +317,7 @@ class Compensator {
     // best (ND). Measured against holding the uncompensated path's placement: S-path ND MAX
     // 0.0071 against 0.0141 mm after 8 iterations.
     if (options_.objective == Objective::kNd) base_.target = p.placement;
-    base_.samples = std::move(p.samples);
+    base_.samples = std::make_shared<const est::ToolSamples>(std::move(p.samples));
   }
 
   void keep_as_best(nc::Toolpath corrected) {
@@ -325,7 +326,7 @@ class Compensator {
     best_nodes_ = nodes_;
     best_ = base_;
     // The original program's command tool tips, in time.
-    if (out_.best == 0 && options_.invert_tracking) reference_tips_ = base_.samples.command;
+    if (out_.best == 0 && options_.invert_tracking) reference_tips_ = base_.samples->command;
   }
 
   void revert_to_best() {
@@ -342,7 +343,7 @@ class Compensator {
   /// The errors where the predicted tool passes each place of the ideal path: towards M C (ND)
   /// or towards C itself, and the tool axis' towards the ideal one (turned by M's rotation).
   [[nodiscard]] Errors errors_of(const Base& base) const {
-    const std::vector<est::Deviation> dev = est::deviations(ideal_, base.samples.actual, base.target);
+    const std::vector<est::Deviation> dev = est::deviations(ideal_, base.samples->actual, base.target);
     const Eigen::Matrix3d rotation = base.target.rotation();
     return {ErrorProfile(ideal_.runs(), dev.size(),
                          [&](std::size_t i) {
@@ -350,12 +351,12 @@ class Compensator {
                            // The whole tracking error instead: to where the original program's
                            // command was at that time (lag along the path included).
                            const Vec3& reference = reference_tips_[std::min(i, reference_tips_.size() - 1)];
-                           return std::pair{ideal_.position(dev[i].foot), Vec3(reference - base.samples.actual[i])};
+                           return std::pair{ideal_.position(dev[i].foot), Vec3(reference - base.samples->actual[i])};
                          }),
             ErrorProfile(ideal_.runs(), turn_axis_ ? dev.size() : 0, [&](std::size_t i) {
               const est::Foot& f = dev[i].foot;
               return std::pair{ideal_.position(f),
-                               Vec3(rotation * ideal_.axis(f.piece, f.u) - base.samples.actual_axis[i])};
+                               Vec3(rotation * ideal_.axis(f.piece, f.u) - base.samples->actual_axis[i])};
             })};
   }
 
