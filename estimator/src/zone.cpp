@@ -71,7 +71,7 @@ Vec3 MinimumZone::in_path_frame(const Vec3& p, const Pose& o) const {
 }
 
 Vec3 MinimumZone::matched(Sample& s, const Pose& o) const {
-  if (options_.matching == Matching::kPaper) return s.pair;
+  if (options_.matching == Matching::kPaper) return s.foot.point;  // its pair, held
   s.foot = path_.foot_near(in_path_frame(s.p, o), s.foot);
   return s.foot.point;
 }
@@ -105,7 +105,7 @@ MinimumZone::Linear MinimumZone::linearise(Sample& s, const Pose& o) const {
 }
 
 MinimumZone::Linear MinimumZone::linearise(const Sample& s, const Foot& foot, const Pose& o) const {
-  const Vec3 ideal = options_.matching == Matching::kPaper ? s.pair : foot.point, c = ideal - path_.center();
+  const Vec3 ideal = foot.point, c = ideal - path_.center();
   Linear l;
   l.r = placed(o, ideal) - s.p;
   // The matched point's motion with M (the foot held: it is optimal, so its own motion is of
@@ -127,7 +127,7 @@ MinimumZone::Linear MinimumZone::linearise(const Sample& s, const Foot& foot, co
 
 double MinimumZone::distance(std::size_t j, const RigidTransform& m) const {
   const Sample& s = samples_[j];
-  if (options_.matching == Matching::kPaper) return (m.apply(s.pair) - s.p).norm();
+  if (options_.matching == Matching::kPaper) return (m.apply(s.foot.point) - s.p).norm();
   const Vec3 q = m.rotation().transpose() * (s.p - m.t);
   return path_.foot(q).distance;
 }
@@ -137,12 +137,11 @@ double MinimumZone::push(const Vec3& actual) {
   s.p = actual;
   const Pose o = pose(x_.data());
   if (options_.matching == Matching::kPaper) {
-    s.foot = samples_.empty() ? path_.foot(actual) : samples_.back().foot;
-    s.pair = path_.foot(actual).point;
+    s.foot = path_.foot(actual);  // its pair, taken once
   } else {
     s.foot = pushed_(in_path_frame(actual, o));  // the samples come in order: tracked
   }
-  const double d = (placed(o, ideal_point(s)) - s.p).norm();
+  const double d = (placed(o, s.foot.point) - s.p).norm();
   samples_.push_back(s);
   if (samples_.size() % kBlock == 0) add_block(pose(reference_x_.data()));
   return d;
@@ -178,10 +177,6 @@ void MinimumZone::add_all(const std::vector<Vec3>& actual) {
   solve(40 * kRounds);
 }
 
-Vec3 MinimumZone::ideal_point(const Sample& s) const {
-  return options_.matching == Matching::kPaper ? s.pair : s.foot.point;
-}
-
 MinimumZone::Block MinimumZone::make_block(std::size_t first, const Pose& reference) {
   // Any point of the curve bounds a sample's distance: its present matched point does.
   Block b;
@@ -189,7 +184,7 @@ MinimumZone::Block MinimumZone::make_block(std::size_t first, const Pose& refere
   std::array<Vec3, kBlock> residual;
   for (std::size_t j = first; j < first + kBlock; ++j) {
     Sample& s = samples_[j];
-    const Vec3 c = ideal_point(s);
+    const Vec3 c = s.foot.point;
     const Vec3 r = residual[j - first] = placed(reference, c) - s.p;
     s.reference = r.norm();
     b.reference = std::max(b.reference, s.reference);
@@ -230,7 +225,7 @@ std::vector<std::pair<double, std::size_t>> MinimumZone::verify(const Placement&
     Sample& s = samples_[j];
     if (s.reference + motion <= edge) return;
     ++checked[unit];
-    if ((placed(o, ideal_point(s)) - s.p).norm() <= edge) return;
+    if ((placed(o, s.foot.point) - s.p).norm() <= edge) return;
     if (const auto d = beyond(s, o, edge)) found[unit].emplace_back(*d, j);
   };
   // The farthest M moves a point of the sphere, and the farthest a block's sample lies from it.

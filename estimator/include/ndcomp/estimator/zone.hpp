@@ -98,8 +98,7 @@ class MinimumZone {
  private:
   struct Sample {
     Vec3 p;
-    Foot foot;             ///< last foot (of M^-1 p on the ideal path), the next search's start
-    Vec3 pair;             ///< kPaper: the fixed ideal point
+    Foot foot;             ///< last foot (of M^-1 p on the ideal path), the next search's start; kPaper: its pair
     double reference = 0;  ///< a bound of its distance under reference_x_
   };
   struct Pose {  ///< M of a solver vector, with the factors of R
@@ -161,7 +160,6 @@ class MinimumZone {
     double spread = 0;
     std::array<std::uint8_t, kBlock> order{};  ///< its samples by reference distance, largest first
   };
-  [[nodiscard]] Vec3 ideal_point(const Sample& s) const;  ///< the matched point now held
   Block make_block(std::size_t first, const Pose& reference);
   /// kBlock consecutive blocks as one (its order unused): the largest reference and spheres
   /// holding the blocks' spheres.
