@@ -13,6 +13,13 @@
 #include "ndcomp/core/units.hpp"
 
 namespace ndcomp::est {
+namespace {
+
+/// Samples whose nearest points are found at once, in parallel: the window of the path held at
+/// a time.
+constexpr std::size_t kWindow = std::size_t{1} << 16;
+
+}  // namespace
 
 Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, const Foot& previous) {
   const Foot branch = ideal.follow(q, previous);
@@ -23,22 +30,27 @@ Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, cons
 std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3>& actual, const RigidTransform& m) {
   const Eigen::Matrix3d rot = m.rotation();
   const std::size_t n = actual.size();
-  std::vector<Vec3> q(n);
-  std::vector<Foot> nearest(n);
-  // The nearest points, the costly part, in parallel; the branch, which goes from sample to
-  // sample, after them.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    FootTracker foot(ideal);
-    for (std::size_t k = r.begin(); k < r.end(); ++k) {
-      q[k] = rot.transpose() * (actual[k] - m.t);
-      nearest[k] = foot(q[k]);
-    }
-  });
   std::vector<Deviation> out(n);
+  // The nearest points, the costly part, in parallel a window at a time; the branch, which goes
+  // from sample to sample, after them.
+  std::vector<Vec3> q(std::min(n, kWindow));
+  std::vector<Foot> nearest(q.size());
   Foot branch;
-  for (std::size_t k = 0; k < n; ++k) {
-    branch = k == 0 ? nearest[k] : own_branch(ideal, q[k], nearest[k], branch);
-    out[k] = {rot * branch.point + m.t - actual[k], branch};
+  for (std::size_t first = 0; first < n; first += kWindow) {
+    const std::size_t last = std::min(n, first + kWindow);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        FootTracker foot(ideal);
+                        for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                          q[k - first] = rot.transpose() * (actual[k] - m.t);
+                          nearest[k - first] = foot(q[k - first]);
+                        }
+                      });
+    for (std::size_t k = first; k < last; ++k) {
+      const std::size_t w = k - first;
+      branch = k == 0 ? nearest[w] : own_branch(ideal, q[w], nearest[w], branch);
+      out[k] = {rot * branch.point + m.t - actual[k], branch};
+    }
   }
   return out;
 }
@@ -116,9 +128,6 @@ void least_zones_after(std::vector<double>& xi, std::vector<std::uint32_t>& plac
     }
   }
 }
-
-/// Samples whose feet are found at once, in parallel: the window of the path held at a time.
-constexpr std::size_t kWindow = std::size_t{1} << 16;
 
 /// Each sample's errors under its placement (placement(k), zone xi(k)), in order, handed to
 /// take(k, error). The feet, the costly part, in parallel a window at a time (each sample's on
