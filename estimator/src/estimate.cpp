@@ -19,6 +19,22 @@ namespace {
 /// a time.
 constexpr std::size_t kWindow = std::size_t{1} << 16;
 
+/// Samples 0..n-1 a window at a time: find(tracker, k, k - first) for each sample of the
+/// window, in parallel (a Tracker of the ideal path per range: its nearest points, the costly
+/// part), then in_order(first, last) (what goes from sample to sample).
+template <class Tracker, class Find, class InOrder>
+void by_windows(const IdealPath& ideal, std::size_t n, Find find, InOrder in_order) {
+  for (std::size_t first = 0; first < n; first += kWindow) {
+    const std::size_t last = std::min(n, first + kWindow);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        Tracker tracker(ideal);
+                        for (std::size_t k = r.begin(); k < r.end(); ++k) find(tracker, k, k - first);
+                      });
+    in_order(first, last);
+  }
+}
+
 }  // namespace
 
 Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, const Foot& previous) {
@@ -31,27 +47,23 @@ std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3
   const Eigen::Matrix3d rot = m.rotation();
   const std::size_t n = actual.size();
   std::vector<Deviation> out(n);
-  // The nearest points, the costly part, in parallel a window at a time; the branch, which goes
-  // from sample to sample, after them.
+  // The nearest points, then the branch, which goes from sample to sample.
   std::vector<Vec3> q(std::min(n, kWindow));
   std::vector<Foot> nearest(q.size());
   Foot branch;
-  for (std::size_t first = 0; first < n; first += kWindow) {
-    const std::size_t last = std::min(n, first + kWindow);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        FootTracker foot(ideal);
-                        for (std::size_t k = r.begin(); k < r.end(); ++k) {
-                          q[k - first] = rot.transpose() * (actual[k] - m.t);
-                          nearest[k - first] = foot(q[k - first]);
-                        }
-                      });
-    for (std::size_t k = first; k < last; ++k) {
-      const std::size_t w = k - first;
-      branch = k == 0 ? nearest[w] : own_branch(ideal, q[w], nearest[w], branch);
-      out[k] = {rot * branch.point + m.t - actual[k], branch};
-    }
-  }
+  by_windows<FootTracker>(
+      ideal, n,
+      [&](FootTracker& foot, std::size_t k, std::size_t w) {
+        q[w] = rot.transpose() * (actual[k] - m.t);
+        nearest[w] = foot(q[w]);
+      },
+      [&](std::size_t first, std::size_t last) {
+        for (std::size_t k = first; k < last; ++k) {
+          const std::size_t w = k - first;
+          branch = k == 0 ? nearest[w] : own_branch(ideal, q[w], nearest[w], branch);
+          out[k] = {rot * branch.point + m.t - actual[k], branch};
+        }
+      });
   return out;
 }
 
@@ -143,20 +155,16 @@ void each_error(const IdealPath& ideal, const ToolSamples& s, Placement placemen
   }
   std::vector<Feet> feet(std::min(n, kWindow));
   Foot branch;
-  for (std::size_t first = 0; first < n; first += kWindow) {
-    const std::size_t last = std::min(n, first + kWindow);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        FeetTracker feet_of(ideal);
-                        for (std::size_t k = r.begin(); k < r.end(); ++k)
-                          feet[k - first] = feet_of(s.actual[k], placement(k));
-                      });
-    for (std::size_t k = first; k < last; ++k) {
-      SampleError r = errors_under(ideal, s, k, placement(k), xi(k), feet[k - first], branch);
-      if (!along.empty()) classical_estimates(s, along, k, r);
-      take(k, std::move(r));
-    }
-  }
+  by_windows<FeetTracker>(
+      ideal, n,
+      [&](FeetTracker& feet_of, std::size_t k, std::size_t w) { feet[w] = feet_of(s.actual[k], placement(k)); },
+      [&](std::size_t first, std::size_t last) {
+        for (std::size_t k = first; k < last; ++k) {
+          SampleError r = errors_under(ideal, s, k, placement(k), xi(k), feet[k - first], branch);
+          if (!along.empty()) classical_estimates(s, along, k, r);
+          take(k, std::move(r));
+        }
+      });
 }
 
 }  // namespace
