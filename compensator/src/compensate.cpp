@@ -107,12 +107,9 @@ Measurement measure_samples(const est::IdealPath& ideal, est::ToolSamples sample
     out.estimate = est::estimate(ideal, out.samples, eo);
     st = est::error_stats(out.estimate.samples);
   } else {
-    const est::FinalFigures f = est::final_figures(ideal, out.samples);
+    est::FinalFigures f = est::final_figures(ideal, out.samples);
     st = f.stats;
-    out.estimate.xi = f.xi;
-    out.estimate.m = f.m;
-    out.estimate.resolves = f.resolves;
-    out.estimate.uncertified = f.uncertified;
+    out.estimate = std::move(f.estimate);
   }
   Iteration& it = out.figures;
   it.nd_max = st.nd.max;

@@ -167,6 +167,15 @@ void each_error(const IdealPath& ideal, const ToolSamples& s, Placement placemen
       });
 }
 
+/// The zone's figures of the whole path: xi, M, its re-solves and support.
+void take_zone(const MinimumZone& zone, Estimate& out) {
+  out.xi = zone.xi();
+  out.m = zone.transform();
+  out.resolves = zone.resolves();
+  out.uncertified = zone.uncertified();
+  out.support = zone.support();
+}
+
 }  // namespace
 
 double tangent_estimate(const Vec3& before, const Vec3& command, const Vec3& after, const Vec3& actual) {
@@ -221,11 +230,7 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
   each_error(
       ideal, s, [&](std::size_t k) -> const RigidTransform& { return placements[placement[k]]; },
       [&](std::size_t k) { return xi[k]; }, [&](std::size_t k, SampleError r) { out.samples[k] = std::move(r); });
-  out.xi = zone.xi();
-  out.m = zone.transform();
-  out.resolves = zone.resolves();
-  out.uncertified = zone.uncertified();
-  out.support = zone.support();
+  take_zone(zone, out);
   return out;
 }
 
@@ -234,13 +239,11 @@ FinalFigures final_figures(const IdealPath& ideal, const ToolSamples& s, const Z
   MinimumZone zone(ideal, zone_options);
   zone.add_all(s.actual);
   FinalFigures out;
-  out.xi = zone.xi();
-  out.m = zone.transform();
-  out.resolves = zone.resolves();
-  out.uncertified = zone.uncertified();
+  take_zone(zone, out.estimate);
+  const Estimate& e = out.estimate;
   ErrorTally tally;
   each_error(
-      ideal, s, [&](std::size_t) -> const RigidTransform& { return out.m; }, [&](std::size_t) { return out.xi; },
+      ideal, s, [&](std::size_t) -> const RigidTransform& { return e.m; }, [&](std::size_t) { return e.xi; },
       [&](std::size_t, const SampleError& r) { tally.add(r); });
   out.stats = tally.stats();
   return out;

@@ -251,12 +251,17 @@ TEST(Estimate, FinalFiguresOfAPathLongerThanAWindowAreTheKnownOnes) {
   }
   const FinalFigures f = final_figures(path, s);
   const double rms = 0.02 * std::sqrt(kN / (2.0 * (kN + 1)));
-  EXPECT_NEAR(f.xi, 0.02, 2e-6);
+  EXPECT_NEAR(f.estimate.xi, 0.02, 2e-6);
   EXPECT_NEAR(f.stats.nd.max, 0.02, 1e-6);
   EXPECT_NEAR(f.stats.nd.rms, rms, 1e-6);
   EXPECT_NEAR(f.stats.classic.max, 0.02, 1e-6);
   EXPECT_NEAR(f.stats.classic.rms, rms, 1e-6);
   EXPECT_EQ(f.stats.orientation_rad.max, 0);  // no tool axis logged
+  // The last sample (in the second window) 0.05 mm out, where sin(5 a) = 0: its classical error
+  // is the largest, so the last window is counted.
+  ToolSamples out = s;
+  out.actual.back() += Vec3(0.05, 0, 0);
+  EXPECT_NEAR(final_figures(path, out).stats.classic.max, 0.05, 1e-6);
 }
 
 }  // namespace

@@ -145,8 +145,7 @@ Expected<est::IdealPath> ideal_path(const nc::Program& program, const nc::Toolpa
 /// whole contour). Iteration's correction counts are left 0.
 struct Measurement {
   est::ToolSamples samples;
-  est::Estimate
-      estimate;  ///< per sample, in the order of `samples` (with Detail::kFigures: its xi, m and counts alone)
+  est::Estimate estimate;  ///< per sample, in the order of `samples` (Detail::kFigures: none)
   Iteration figures;
   double duration_s = 0;  ///< of the whole program
 };

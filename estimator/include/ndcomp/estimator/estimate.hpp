@@ -117,10 +117,8 @@ class ErrorTally {
 /// What estimate() with final_only gives of the whole path, without holding every sample's
 /// errors (each taken and let go in turn): for a prediction judged by its figures alone.
 struct FinalFigures {
-  ErrorStats stats;  ///< error_stats of estimate()'s samples
-  double xi = 0;
-  RigidTransform m;
-  std::size_t resolves = 0, uncertified = 0;
+  ErrorStats stats;   ///< error_stats of estimate()'s samples
+  Estimate estimate;  ///< estimate()'s, without its samples
 };
 FinalFigures final_figures(const IdealPath& ideal, const ToolSamples& s, const ZoneOptions& zone = {});
 
