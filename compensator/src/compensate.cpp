@@ -340,7 +340,7 @@ class Compensator {
   /// The errors where the predicted tool passes each place of the ideal path: towards M C (ND)
   /// or towards C itself, and the tool axis' towards the ideal one (turned by M's rotation).
   [[nodiscard]] Errors errors_of(const Base& base) const {
-    const std::vector<est::Deviation> dev = est::deviations(ideal_, base.samples->actual, base.target);
+    const std::vector<est::Deviation> dev = est::deviations(ideal_, *base.samples, base.target);
     const Eigen::Matrix3d rotation = base.target.rotation();
     return {ErrorProfile(ideal_.runs(), dev.size(),
                          [&](std::size_t i) {

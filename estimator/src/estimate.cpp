@@ -7,6 +7,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "ndcomp/core/options.hpp"
 #include "ndcomp/core/text.hpp"
@@ -35,35 +37,127 @@ void by_windows(const IdealPath& ideal, std::size_t n, Find find, InOrder in_ord
   }
 }
 
+/// The branch of the path the tool is on, followed from sample to sample: the tool's foot walked
+/// along the path from the sample before's, and the command point's alike, which moves on along
+/// the program. At a crossing, or where the path comes back along itself, the tool, a tracking
+/// error off the path, may lie nearer the other pass; the walk does not leave its own. Where the
+/// two feet lie farther apart along the path than the tool from its command (after a rapid left
+/// out, or the path turned back along itself), the tool's is walked to from the command's.
+/// Without command points, the tool itself is the command.
+class BranchTracker {
+ public:
+  explicit BranchTracker(const IdealPath& ideal) : ideal_(ideal) {}
+
+  /// The foot of q (the actual tool tip in the ideal path's frame) on the branch of the
+  /// command point `command`.
+  Foot operator()(const Vec3& command, const Vec3& q) {
+    if (!command_) {
+      command_ = seeded(command, nullptr);
+    } else {
+      // A jump (a rapid left out between the samples): the command's place is found anew.
+      const double step = (command - command_point_).norm();
+      command_ = step > std::max(kLostMm, 4 * step_) ? seeded(command, &*command_) : followed(command, *command_);
+      step_ = step;
+    }
+    command_point_ = command;
+    // How far along the path the tool's foot can lie from its command's.
+    const double reach = 2 * (q - command).norm() + kLostMm;
+    tool_ = walked(q, tool_ ? *tool_ : *command_);
+    if (apart(*tool_, *command_) > reach) tool_ = walked(q, *command_);
+    return *tool_;
+  }
+
+  /// The nearest point to q of the pass of `own`, q's foot on the tool's branch: `nearest` (of
+  /// the whole path) where it lies on that pass, within the length along the path that the two
+  /// can lie apart there; else the nearest of the chords of that pass (the walk to `own` may
+  /// have stopped at a vertex of a jagged stretch).
+  [[nodiscard]] Foot on_pass(const Vec3& q, const Foot& nearest, const Foot& own) {
+    auto within = [&](const Foot& f) { return apart(f, own) <= 2 * (f.distance + own.distance) + kLostMm; };
+    if (within(nearest)) return nearest;
+    Foot best = own;
+    ideal_.chords_within(q, own.distance, near_);
+    for (const IdealPath::Chord& c : near_) {
+      const Foot f = ideal_.on_span(c.piece, c.span, q);
+      if (f.distance < best.distance && within(f)) best = f;
+    }
+    return best;
+  }
+
+ private:
+  /// A command moving by more than this [mm] in one sample, and four times its step before,
+  /// jumped; a foot walked back along the path by more than this turned onto the pass before.
+  static constexpr double kLostMm = 0.05;
+  /// Passes this much farther than the nearest are as near.
+  static constexpr double kTieMm = 1e-6;
+
+  /// The foot of p walked to along the path from `previous`; where that walks back (a second
+  /// cut along the same line, turned back along it), the later pass where one is as near.
+  [[nodiscard]] Foot followed(const Vec3& p, const Foot& previous) {
+    const Foot branch = walked(p, previous);
+    if (!behind(branch, previous)) return branch;
+    const Foot later = seeded(p, &previous);
+    return behind(later, previous) ? branch : later;
+  }
+
+  /// The nearest point of the whole path to p; where passes are as near (a plunge and the
+  /// retract on its line, a line cut again), the first in program order not behind `after`
+  /// (no `after`: the first; none not behind it: the nearest).
+  [[nodiscard]] Foot seeded(const Vec3& p, const Foot* after) {
+    const Foot nearest = ideal_.foot(p);
+    ideal_.chords_within(p, nearest.distance + kTieMm, near_);
+    for (const IdealPath::Chord& c : near_) {
+      const Foot f = ideal_.on_span(c.piece, c.span, p);
+      if (!after || !behind(f, *after)) return f;
+    }
+    return nearest;
+  }
+
+  /// The foot of p walked to along the path from `from`, on into the next piece where that
+  /// starts about as near as the foot: the walk crosses a piece's end only from the end itself,
+  /// and where the path turns back at a corner (a plunge's line meeting the contour at an obtuse
+  /// angle) the foot of a point past it stops short of the end.
+  [[nodiscard]] Foot walked(const Vec3& p, const Foot& from) const {
+    Foot f = ideal_.follow(p, from);
+    if (f.piece + 1 < ideal_.pieces() && (ideal_.point(f.piece + 1, 0) - p).norm() <= f.distance + kLostMm) {
+      Foot start;
+      start.piece = f.piece + 1;
+      if (const Foot g = ideal_.follow(p, start); g.distance < f.distance) f = g;
+    }
+    return f;
+  }
+
+  /// How far apart along the path two feet lie [mm] (on different runs: infinitely).
+  [[nodiscard]] double apart(const Foot& a, const Foot& b) const {
+    const PathPosition pa = ideal_.position(a), pb = ideal_.position(b);
+    return pa.run == pb.run ? std::fabs(pa.s - pb.s) : std::numeric_limits<double>::infinity();
+  }
+
+  /// a lies before b along the path, by more than kLostMm.
+  [[nodiscard]] bool behind(const Foot& a, const Foot& b) const {
+    const PathPosition pa = ideal_.position(a), pb = ideal_.position(b);
+    return pa.run < pb.run || (pa.run == pb.run && pa.s < pb.s - kLostMm);
+  }
+
+  const IdealPath& ideal_;
+  std::optional<Foot> command_, tool_;
+  Vec3 command_point_ = Vec3::Zero();
+  double step_ = 0;  ///< the command's last step [mm]
+  std::vector<IdealPath::Chord> near_;
+};
+
 }  // namespace
 
-Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, const Foot& previous) {
-  const Foot branch = ideal.follow(q, previous);
-  // Lost the branch (Newton jumped): far off compared with the nearest point.
-  return branch.distance > 2 * nearest.distance + 0.05 ? nearest : branch;
-}
-
-std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3>& actual, const RigidTransform& m) {
+std::vector<Deviation> deviations(const IdealPath& ideal, const ToolSamples& s, const RigidTransform& m) {
   const Eigen::Matrix3d rot = m.rotation();
-  const std::size_t n = actual.size();
+  const std::size_t n = s.actual.size();
+  const bool commanded = s.command.size() == n;
   std::vector<Deviation> out(n);
-  // The nearest points, then the branch, which goes from sample to sample.
-  std::vector<Vec3> q(std::min(n, kWindow));
-  std::vector<Foot> nearest(q.size());
-  Foot branch;
-  by_windows<FootTracker>(
-      ideal, n,
-      [&](FootTracker& foot, std::size_t k, std::size_t w) {
-        q[w] = rot.transpose() * (actual[k] - m.t);
-        nearest[w] = foot(q[w]);
-      },
-      [&](std::size_t first, std::size_t last) {
-        for (std::size_t k = first; k < last; ++k) {
-          const std::size_t w = k - first;
-          branch = k == 0 ? nearest[w] : own_branch(ideal, q[w], nearest[w], branch);
-          out[k] = {rot * branch.point + m.t - actual[k], branch};
-        }
-      });
+  BranchTracker branch_of(ideal);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3 q = rot.transpose() * (s.actual[k] - m.t);
+    const Foot branch = branch_of(commanded ? s.command[k] : q, q);
+    out[k] = {rot * branch.point + m.t - s.actual[k], branch};
+  }
   return out;
 }
 
@@ -83,10 +177,11 @@ struct FeetTracker {
 };
 
 /// The errors of sample k under transform m, zone xi (all but the classical estimators), from
-/// its feet. `branch` follows the samples' own branch of the path: where another branch is about
-/// as near (a crossing), the tool axis is compared with the ideal one of the branch the tool is on.
+/// its feet. The tool axis is compared with the ideal one of the branch the tool is on (`branch_of`,
+/// which goes from sample to sample), not of the nearest point: at a crossing that may be the
+/// other pass's.
 SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size_t k, const RigidTransform& m,
-                         double xi, const Feet& feet, Foot& branch) {
+                         double xi, const Feet& feet, BranchTracker& branch_of) {
   SampleError r;
   r.m = m;
   r.xi = xi;
@@ -96,8 +191,9 @@ SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size
   const Foot& f = feet.placed;
   r.e = rot * f.point + m.t - pa;
   r.nd = r.e.norm();
-  branch = k == 0 ? f : own_branch(ideal, q, f, branch);
   if (!s.actual_axis.empty()) {
+    // The paper's nearest point, unless it lies on another pass of the path.
+    const Foot branch = branch_of.on_pass(q, f, branch_of(s.command.size() == s.actual.size() ? s.command[k] : q, q));
     r.orientation_rad = angle_between(s.actual_axis[k], rot * ideal.axis(branch.piece, branch.u));
   }
   const Foot& c = feet.classic;
@@ -154,13 +250,13 @@ void each_error(const IdealPath& ideal, const ToolSamples& s, Placement placemen
     for (std::size_t k = 1; k < n; ++k) along[k] = along[k - 1] + (s.command[k] - s.command[k - 1]).norm();
   }
   std::vector<Feet> feet(std::min(n, kWindow));
-  Foot branch;
+  BranchTracker branch_of(ideal);
   by_windows<FeetTracker>(
       ideal, n,
       [&](FeetTracker& feet_of, std::size_t k, std::size_t w) { feet[w] = feet_of(s.actual[k], placement(k)); },
       [&](std::size_t first, std::size_t last) {
         for (std::size_t k = first; k < last; ++k) {
-          SampleError r = errors_under(ideal, s, k, placement(k), xi(k), feet[k - first], branch);
+          SampleError r = errors_under(ideal, s, k, placement(k), xi(k), feet[k - first], branch_of);
           if (!along.empty()) classical_estimates(s, along, k, r);
           take(k, std::move(r));
         }

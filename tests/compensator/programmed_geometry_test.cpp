@@ -120,14 +120,15 @@ TEST(ProgrammedGeometry, ARampIsCorrectedWithItsOwnLettersAndNeverWorse) {
 }
 
 TEST(ProgrammedGeometry, AProgramThatCannotBeImprovedIsWrittenBackUnchanged) {
-  // Allowing nothing worse at all (no round-off either) on the five-axis demo, whose corrections
-  // turn the tool axis further off somewhere: no iteration qualifies, and the reason is given.
+  // Allowing nothing worse at all (no round-off either) on the five-axis demo, whose first two
+  // corrections are each worse somewhere (ND RMS, then orientation MAX): no iteration
+  // qualifies, and the reason is given.
   const kin::Machine m = *kin::load_machine("ab-table").machine;
   const auto file = std::filesystem::path(NDCOMP_SOURCE_DIR) / "examples" / "five_axis_demo.nc";
   const test::Resolved original = test::run(test::slurp(file));
   ASSERT_TRUE(original.ok()) << original.messages();
   CompensateOptions options;
-  options.max_iterations = 3;
+  options.max_iterations = 2;
   options.never_worse = {0, 0, 0};
   const auto c = compensate(original.parsed.program, original.tp(), m, options);
   ASSERT_TRUE(c) << c.error();

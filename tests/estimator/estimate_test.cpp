@@ -186,6 +186,70 @@ TEST(Estimate, KnownToolAxisDeviationIsTheOrientationError) {
   }
 }
 
+/// A path that comes back where it was: a pass along x at y = 0 with the tool axis tilted
+/// +20 deg about x, and a second pass tilted -20 deg, `gap` beside it (0: on the same line),
+/// run back towards x = 0 (after a turn) or again from x = 0 (after a rapid, a break). The tool
+/// runs `off` (y, z) off each pass's command, its axis its own pass's tilted 0.3 deg more about
+/// x. Its orientation error is 0.3 deg, not the 39.7 deg against the other pass's axis, and its
+/// deviation under M = I leads back onto its own pass.
+void expect_own_pass(double gap, bool again, const Vec3& off1, const Vec3& off2) {
+  const double tilt = 20 * kPi / 180, extra = 0.3 * kPi / 180;
+  auto axis_at = [](double angle) { return Vec3(0, std::sin(angle), std::cos(angle)); };
+  auto x_of = [&](int pass, double f) { return pass == 0 || again ? 100 * f : 100 * (1 - f); };
+  std::vector<Vec3> points, axes;
+  std::vector<std::size_t> breaks;
+  for (int i = 0; i <= 100; ++i) points.emplace_back(x_of(0, i / 100.0), 0, 0), axes.push_back(axis_at(tilt));
+  if (again) {
+    breaks.push_back(points.size());
+  } else if (gap > 0) {
+    points.emplace_back(100 + gap / 2, gap / 2, 0), axes.push_back(axis_at(0));
+  }
+  for (int i = 0; i <= 100; ++i) points.emplace_back(x_of(1, i / 100.0), gap, 0), axes.push_back(axis_at(-tilt));
+  const IdealPath path(points, axes, {}, breaks);
+  ToolSamples s;
+  std::vector<double> own;  // each sample's own pass's tilt
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i <= 2000; ++i) {
+      const Vec3 command(x_of(pass, i / 2000.0), pass == 0 ? 0 : gap, 0);
+      s.command.push_back(command);
+      s.actual.push_back(command + (pass == 0 ? off1 : off2));
+      own.push_back(pass == 0 ? tilt : -tilt);
+      s.actual_axis.push_back(axis_at(own.back() + extra));
+    }
+  }
+  EstimateOptions whole;
+  whole.final_only = true;
+  const Estimate e = estimate(path, s, whole);
+  const std::vector<Deviation> dev = deviations(path, s, RigidTransform{});
+  std::size_t checked = 0;
+  for (std::size_t k = 0; k < s.actual.size(); ++k) {
+    const double x = s.actual[k].x();
+    if (x < 1 || x > 99) continue;  // where the path turns, both passes are one
+    ++checked;
+    const SampleError& r = e.samples[k];
+    EXPECT_NEAR(r.orientation_rad, extra, 1e-6) << k << " at x " << x;
+    const Vec3 back = k <= 2000 ? Vec3(-off1) : Vec3(-off2);
+    EXPECT_LT((dev[k].e - back).norm(), 1e-9) << k << " at x " << x;
+    EXPECT_LT((path.axis(dev[k].foot.piece, dev[k].foot.u) - axis_at(own[k])).norm(), 1e-9) << k << " at x " << x;
+  }
+  EXPECT_EQ(checked, 2 * 1961u);
+}
+
+TEST(Estimate, OrientationAndDeviationAreOfTheToolsOwnPassWhereThePathComesBack) {
+  {
+    SCOPED_TRACE("0.1 mm beside itself, the tool on the other pass");
+    expect_own_pass(0.1, false, Vec3(0, 0.1, 0), Vec3(0, -0.1, 0));
+  }
+  {
+    SCOPED_TRACE("back along the same line");
+    expect_own_pass(0, false, Vec3(0, 0, 0.05), Vec3(0, 0, 0.05));
+  }
+  {
+    SCOPED_TRACE("the same line again, after a rapid");
+    expect_own_pass(0, true, Vec3(0, 0.02, 0), Vec3(0, 0.02, 0));
+  }
+}
+
 TEST(Estimate, ClassicalEstimatorsOnALineAndACircle) {
   // On a line both give the distance from the line; on a circle the three-point arc gives the
   // exact distance, the tangent estimate misses the sagitta of the tracking lag.

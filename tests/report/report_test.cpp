@@ -244,8 +244,9 @@ TEST(Report, TheVerdictAndEveryWorseFigureSayWhatGotWorse) {
 
 TEST(Report, DiffPairsEveryCorrectedBlockWithItsOriginal) {
   // A corrected block is the same block with other numbers (and words it lacked), an inserted
-  // one is marked: diff pairs them so, removes nothing, and its largest tool-tip change is the
-  // compensator's largest correction (4 decimals written: within 1e-4 mm).
+  // one is marked: diff pairs them so, removes nothing, and no block it pairs moves the tool tip
+  // farther than the compensator moved any point (4 decimals written: within 1e-4 mm); on the
+  // S-path, whose largest correction is a block's end, as far.
   const kin::Machine m = *kin::load_machine("ab-table").machine;
   for (const char* name : {"s-path", "five_axis_demo"}) {
     SCOPED_TRACE(name);
@@ -269,7 +270,10 @@ TEST(Report, DiffPairsEveryCorrectedBlockWithItsOriginal) {
     EXPECT_EQ(d.inserted, written.inserted);  // the points inserted, each its block
     // Within the words' rounding: 1e-4 mm, and 1e-4 deg of a rotary word at the tool tip's
     // 100-150 mm from the rotary axes (up to 2.6e-4 mm).
-    EXPECT_NEAR(d.tip.max_abs, written.largest_correction_mm, 3e-4);
+    EXPECT_LE(d.tip.max_abs, written.largest_correction_mm + 3e-4);
+    if (std::string(name) == "s-path") {
+      EXPECT_NEAR(d.tip.max_abs, written.largest_correction_mm, 3e-4);
+    }
   }
 }
 

@@ -81,18 +81,15 @@ Estimate estimate(const IdealPath& ideal, const ToolSamples& s, const EstimateOp
 double tangent_estimate(const Vec3& before, const Vec3& command, const Vec3& after, const Vec3& actual);
 double arc_estimate(const Vec3& before, const Vec3& command, const Vec3& after, const Vec3& actual);
 
-/// The foot of q on the branch of the path that `previous` (the sample before) was on, unless
-/// that branch is lost: far off compared with the nearest point of the whole path, `nearest`.
-/// At a crossing of the path this keeps to the branch the tool is on.
-Foot own_branch(const IdealPath& ideal, const Vec3& q, const Foot& nearest, const Foot& previous);
-
 /// Where each actual tool tip should be with the ideal path placed by a fixed M: the vector `e`
-/// from it to the nearest point of M C on the tool's own branch, and that point's foot on C.
+/// from it to the nearest point of M C on the tool's own branch (the branch its command point
+/// is on: at a crossing the tool, a tracking error off, may lie nearer the other pass), and that
+/// point's foot on C.
 struct Deviation {
   Vec3 e = Vec3::Zero();
   Foot foot;
 };
-std::vector<Deviation> deviations(const IdealPath& ideal, const std::vector<Vec3>& actual, const RigidTransform& m);
+std::vector<Deviation> deviations(const IdealPath& ideal, const ToolSamples& s, const RigidTransform& m);
 
 /// MAX and RMS of each error over the samples.
 struct ErrorStats {
