@@ -252,11 +252,14 @@ double written_value(double value, const NumberStyle& style) {
 }
 
 namespace {
-/// File units per internal unit of an axis word: 1/25.4 in per mm (G20), deg per rad.
-double file_units_per_internal(int axis, bool inch) {
-  if (axis >= 3) return 1 / units::kRadPerDeg;
-  return inch ? 1 / units::kMmPerInch : 1.0;
+/// Internal units per file unit of an axis word, as the parser scales it: mm per inch (G20),
+/// rad per deg.
+double internal_per_file_unit(int axis, bool inch) {
+  if (axis >= 3) return units::kRadPerDeg;
+  return inch ? units::kMmPerInch : 1.0;
 }
+/// File units per internal unit: 1/25.4 in per mm (G20), deg per rad.
+double file_units_per_internal(int axis, bool inch) { return 1 / internal_per_file_unit(axis, inch); }
 }  // namespace
 
 WordValue axis_word(const nc::Move& move, int axis, double target, double start) {
@@ -266,8 +269,10 @@ WordValue axis_word(const nc::Move& move, int axis, double target, double start)
 }
 
 double written_target(const nc::Move& move, int axis, double target, double start, const NumberStyle& style) {
-  const double written = written_value(axis_word(move, axis, target, start).value, style) /
-                         file_units_per_internal(axis, (move.flags & nc::kInch) != 0);
+  // Scaled as the parser scales the word it reads, so that the value is the one read back to
+  // the last bit (a division by the inverse differs in the last bit of some values).
+  const double written = written_value(axis_word(move, axis, target, start).value, style) *
+                         internal_per_file_unit(axis, (move.flags & nc::kInch) != 0);
   return (move.flags & nc::kIncremental) != 0 ? start + written : written;
 }
 

@@ -517,7 +517,7 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   // A LinuxCNC table-table demo on the matching shipped machine: rotary moves of the table, a
   // tilted A, every block ending in a stop; it compensates without error, reads back, and the
   // program written is better than the original (measured 2026-12-25, the demo read in RTCP
-  // after its M428: ND MAX 0.150 -> 0.0397 mm after 4 iterations; 0.135 mm while the errors of
+  // after its M428: ND MAX 0.150 -> 0.0279 mm after 4 iterations; 0.135 mm while the errors of
   // the tool's second pass along a line were mapped onto its first).
   const auto path = test::corpus_dir() /
                     "linuxcnc-configs/sim/axis/vismach/5axis/table-rotary-tilting/demos/"
@@ -535,11 +535,11 @@ TEST(Compensate, CorpusFiveAxisProgramCompensates) {
   ASSERT_TRUE(again.ok()) << again.messages();
   const double before = nd_of(test::slurp(path), original, m).first, after = nd_of(corrected, original, m).first;
   fmt::print("[ compens. ] {}: ND MAX {:.5f} -> {:.5f} mm\n", path.filename().string(), before, after);
-  // The same prediction, measured again from the written text: 1.18e-3 mm apart (measured). The
-  // written words end within 1e-15 mm of the compensator's moves, with the same segments, but
-  // the planned motion parts from t = 17.478 s on (the command 0.05 mm apart along the path
-  // after it, 14 samples longer): a discrete decision of the planner turns on that round-off.
-  EXPECT_NEAR(after, c->iterations[c->best].nd_max, 1.5e-3);
+  // The same prediction, measured again from the written text: the words read back to the
+  // compensator's moves to the last bit, so it is the same motion. (With the rotary words
+  // scaled back by dividing by deg per rad, they ended 1e-16 rad off, and the planned motion
+  // parted from t = 17.478 s on, 14 samples longer: ND MAX 1.18e-3 mm apart.)
+  EXPECT_NEAR(after, c->iterations[c->best].nd_max, 1e-12);
   EXPECT_LT(after, 0.9 * before);
 }
 

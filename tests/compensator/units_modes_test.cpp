@@ -55,8 +55,14 @@ TEST(CompensateUnits, InchAndIncrementalProgramsAreCorrectedInTheirOwnUnitsAndMo
     const Corrected& got = k.got;
     ASSERT_GT(got.c.best, 0u) << got.c.unchanged;
     EXPECT_TRUE(got.c.iterations[got.c.best].worse.empty());
-    // The text takes the machine where the compensator predicted it would.
-    EXPECT_LT(apart(got.read_back.tp(), got.c.toolpath), 1e-9);
+    // The text takes the machine where the compensator predicted it would: to the last bit in
+    // absolute words (scaled as the parser scales them), within the round-off of the sums of
+    // increments under G91.
+    if (k.writing.incremental) {
+      EXPECT_LT(apart(got.read_back.tp(), got.c.toolpath), 1e-9);
+    } else {
+      EXPECT_EQ(apart(got.read_back.tp(), got.c.toolpath), 0.0);
+    }
     // Corrected alike to its twin in another writing (measured: G20 ND MAX 0.0157935 mm,
     // its mm twin 0.0157951 mm).
     if (std::isfinite(k.moves_apart)) {
