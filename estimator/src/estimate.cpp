@@ -48,9 +48,10 @@ class BranchTracker {
  public:
   explicit BranchTracker(const IdealPath& ideal) : ideal_(ideal) {}
 
-  /// The foot of q (the actual tool tip in the ideal path's frame) on the branch of the
-  /// command point `command`.
-  Foot operator()(const Vec3& command, const Vec3& q) {
+  /// The foot of q (sample k's actual tool tip in the ideal path's frame) on the branch of the
+  /// sample's command point.
+  Foot operator()(const ToolSamples& s, std::size_t k, const Vec3& q) {
+    const Vec3& command = s.command.size() == s.actual.size() ? s.command[k] : q;
     if (!command_) {
       command_ = seeded(command, nullptr);
     } else {
@@ -150,12 +151,11 @@ class BranchTracker {
 std::vector<Deviation> deviations(const IdealPath& ideal, const ToolSamples& s, const RigidTransform& m) {
   const Eigen::Matrix3d rot = m.rotation();
   const std::size_t n = s.actual.size();
-  const bool commanded = s.command.size() == n;
   std::vector<Deviation> out(n);
   BranchTracker branch_of(ideal);
   for (std::size_t k = 0; k < n; ++k) {
     const Vec3 q = rot.transpose() * (s.actual[k] - m.t);
-    const Foot branch = branch_of(commanded ? s.command[k] : q, q);
+    const Foot branch = branch_of(s, k, q);
     out[k] = {rot * branch.point + m.t - s.actual[k], branch};
   }
   return out;
@@ -177,9 +177,9 @@ struct FeetTracker {
 };
 
 /// The errors of sample k under transform m, zone xi (all but the classical estimators), from
-/// its feet. The tool axis is compared with the ideal one of the branch the tool is on (`branch_of`,
-/// which goes from sample to sample), not of the nearest point: at a crossing that may be the
-/// other pass's.
+/// its feet. The tool axis is compared with the ideal one at the nearest point where that lies
+/// on the pass the tool is on (`branch_of`, which goes from sample to sample), else at the
+/// nearest point of that pass: at a crossing the nearest point may be the other pass's.
 SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size_t k, const RigidTransform& m,
                          double xi, const Feet& feet, BranchTracker& branch_of) {
   SampleError r;
@@ -193,7 +193,7 @@ SampleError errors_under(const IdealPath& ideal, const ToolSamples& s, std::size
   r.nd = r.e.norm();
   if (!s.actual_axis.empty()) {
     // The paper's nearest point, unless it lies on another pass of the path.
-    const Foot branch = branch_of.on_pass(q, f, branch_of(s.command.size() == s.actual.size() ? s.command[k] : q, q));
+    const Foot branch = branch_of.on_pass(q, f, branch_of(s, k, q));
     r.orientation_rad = angle_between(s.actual_axis[k], rot * ideal.axis(branch.piece, branch.u));
   }
   const Foot& c = feet.classic;
